@@ -1,0 +1,45 @@
+"""Ground truth from the simulator: read by evaluation and visualisation, never by a controller."""
+
+from __future__ import annotations
+
+import msgspec
+
+from bus_schemas.geometry import NamedPose, Pose, Pose2D
+from bus_schemas.header import Header
+from bus_schemas.record import Record
+
+
+class Contact(Record):
+    """A contact between two bodies: total normal force (N) and a point in the world (m)."""
+
+    body_a: str
+    body_b: str
+    force_n: float
+    point_m: tuple[float, float, float]
+
+
+class GroundTruth(Record, tag="sim.GroundTruth/1"):
+    """The true state of the world at one tick.
+
+    Attributes:
+        base_pose: True base pose (odometry reports it with the localisation error).
+        joint_positions_rad: True joint positions (encoders add offsets), actuated order.
+        objects: True poses of objects, frames of interest and the tool tip in the world.
+        contacts: Contacts that involve the tool or held objects.
+    """
+
+    header: Header
+    base_pose: Pose2D
+    joint_positions_rad: tuple[float, ...]
+    objects: tuple[NamedPose, ...] = ()
+    contacts: tuple[Contact, ...] = ()
+
+
+class SampledFaults(Record, tag="sim.SampledFaults/1"):
+    """The faults the simulator drew for this run (published once, at the first tick)."""
+
+    header: Header
+    base_offset: Pose2D
+    tool_offset: Pose
+    encoder_offsets_rad: tuple[float, ...]
+    details: dict[str, float] = msgspec.field(default_factory=dict)

@@ -1,0 +1,1 @@
+"""Components of the system and the libraries they share (runtime, robot model, scenario)."""

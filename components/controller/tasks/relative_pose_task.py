@@ -1,0 +1,153 @@
+"""Relative pose of a robot frame w.r.t. another robot frame or a fixed world frame.
+
+The edge-specific task of the paper (§III-B): the tool (gripper) w.r.t. the part (handle) it
+approaches, or the held object w.r.t. the surface it is put on. Kinematic: its current value
+comes from the model. Measured: its current value is a measurement (vision), and only its
+Jacobian comes from the model — so its error does not see the base localisation error.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from components.controller.errors import ShapeMismatch, UnknownTaskFrame
+from components.controller.tasks.se3_error import (
+    compute_se3_error,
+    relative_body_jacobian,
+    relative_body_velocity,
+)
+from components.controller.tasks.task import Reference, Task, TaskTerms
+from components.robot_model import RobotModel
+
+FloatArray = npt.NDArray[np.float64]
+
+_LOCAL = pin.ReferenceFrame.LOCAL
+
+
+def resolve_frame(robot: RobotModel, name: str) -> int:
+    """Frame id of `name` in the robot model.
+
+    Raises:
+        UnknownTaskFrame: If the model has no such frame.
+    """
+    if not robot.model.existFrame(name):
+        raise UnknownTaskFrame(name, (f.name for f in robot.model.frames))
+    return int(robot.model.getFrameId(name))
+
+
+def as_se3(T: npt.ArrayLike, what: str) -> pin.SE3:
+    """A pinocchio SE3 from a 4x4 homogeneous matrix (or an SE3)."""
+    if isinstance(T, pin.SE3):
+        return T
+    matrix = np.asarray(T, dtype=np.float64)
+    if matrix.shape != (4, 4):
+        raise ShapeMismatch(what, (4, 4), matrix.shape)
+    return pin.SE3(matrix)
+
+
+class RelativePoseTask(Task):
+    """Pose T_target_frame of robot frame `frame` in a target frame; error log(T⁻¹ T*).
+
+    The target is either a robot frame (`relative_to`) or a frame fixed in the world
+    (`T_world_target`, e.g. a hole of a part that stands still). The error and its Jacobian
+    are expressed in `frame` (body coordinates), linear rows first (m), then angular (rad).
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        name: str,
+        frame: str,
+        *,
+        relative_to: str | None = None,
+        T_world_target: npt.ArrayLike | None = None,
+        measured: bool = False,
+        gain: float = 1.0,
+    ) -> None:
+        """Build the task.
+
+        Args:
+            robot: Robot model.
+            name: Task name (measurements are looked up under it).
+            frame: Robot frame whose pose is controlled (e.g. ``drill_tip``).
+            relative_to: Robot frame the pose is expressed in; None for a world-fixed target.
+            T_world_target: Pose of the world-fixed target (4x4); identity when omitted.
+            measured: Take the current value from `Reference.measurements[name]`.
+            gain: λ, in 1/s.
+        """
+        super().__init__(name, gain)
+        self.measured = measured
+        self.frame = frame
+        self.relative_to = relative_to
+        self._frame_id = resolve_frame(robot, frame)
+        self._target_id = None if relative_to is None else resolve_frame(robot, relative_to)
+        self._T_world_target = (
+            pin.SE3.Identity() if T_world_target is None else as_se3(T_world_target, name)
+        )
+        self._data = robot.model.createData()
+
+    @property
+    def dim(self) -> int:
+        return 6
+
+    @property
+    def linear_rows(self) -> tuple[int, ...]:
+        return (0, 1, 2)
+
+    @property
+    def angular_rows(self) -> tuple[int, ...]:
+        return (3, 4, 5)
+
+    def compute_model_pose(self, robot: RobotModel, q: FloatArray) -> pin.SE3:
+        """T_target_frame(q) from the kinematic model."""
+        pin.framesForwardKinematics(robot.model, self._data, q)
+        return self._target_placement().actInv(self._data.oMf[self._frame_id])
+
+    def compute_terms(self, robot: RobotModel, q: FloatArray, reference: Reference) -> TaskTerms:
+        """Error log(T⁻¹ T*), its Jacobian and the desired rate (see `Task`)."""
+        T_ref, nu_ref = self._reference_pose_and_velocity(robot, reference)
+        T_model, J_rel = self._model_pose_and_jacobian(robot, q)
+        T_current = T_model
+        if self.measured and self.name in reference.measurements:
+            T_current = as_se3(reference.measurements[self.name], self.name)
+        terms = compute_se3_error(T_current, T_ref, J_rel, nu_ref)
+        return TaskTerms(
+            terms.error, terms.jacobian, -self.gain * terms.error - terms.feedforward
+        )
+
+    def _target_placement(self) -> pin.SE3:
+        if self._target_id is None:
+            return self._T_world_target
+        return self._data.oMf[self._target_id]
+
+    def _model_pose_and_jacobian(
+        self, robot: RobotModel, q: FloatArray
+    ) -> tuple[pin.SE3, FloatArray]:
+        model, data = robot.model, self._data
+        if self._target_id is None:
+            J_a = pin.computeFrameJacobian(model, data, q, self._frame_id, _LOCAL)
+            pin.updateFramePlacement(model, data, self._frame_id)
+            return self._T_world_target.actInv(data.oMf[self._frame_id]), J_a
+        pin.computeJointJacobians(model, data, q)
+        J_a = pin.getFrameJacobian(model, data, self._frame_id, _LOCAL)
+        J_b = pin.getFrameJacobian(model, data, self._target_id, _LOCAL)
+        pin.updateFramePlacement(model, data, self._frame_id)
+        pin.updateFramePlacement(model, data, self._target_id)
+        T_b_a = data.oMf[self._target_id].actInv(data.oMf[self._frame_id])
+        return T_b_a, relative_body_jacobian(T_b_a.inverse(), J_a, J_b)
+
+    def _reference_pose_and_velocity(
+        self, robot: RobotModel, reference: Reference
+    ) -> tuple[pin.SE3, FloatArray]:
+        model, data = robot.model, self._data
+        pin.forwardKinematics(model, data, reference.q, reference.v)
+        pin.updateFramePlacement(model, data, self._frame_id)
+        nu_a = pin.getFrameVelocity(model, data, self._frame_id, _LOCAL).vector
+        if self._target_id is None:
+            return self._T_world_target.actInv(data.oMf[self._frame_id]), nu_a
+        pin.updateFramePlacement(model, data, self._target_id)
+        nu_b = pin.getFrameVelocity(model, data, self._target_id, _LOCAL).vector
+        T_b_a = data.oMf[self._target_id].actInv(data.oMf[self._frame_id])
+        return T_b_a, relative_body_velocity(T_b_a.inverse(), nu_a, nu_b)

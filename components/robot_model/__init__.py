@@ -1,0 +1,19 @@
+"""The robot model shared by the planner, the controller and the simulator (one URDF, one build)."""
+
+from components.robot_model.paths import RobotModelError, description_file, robots_dir
+from components.robot_model.robot_model import RobotModel, UnknownFrame, build_robot_model
+from components.robot_model.robot_spec import ExtraFrame, RobotSpec, tiago_spec
+from components.robot_model.urdf_sanitize import sanitize_urdf
+
+__all__ = [
+    "ExtraFrame",
+    "RobotModel",
+    "RobotModelError",
+    "RobotSpec",
+    "UnknownFrame",
+    "build_robot_model",
+    "description_file",
+    "robots_dir",
+    "sanitize_urdf",
+    "tiago_spec",
+]

@@ -1,0 +1,79 @@
+"""`load_scenario`: read a TOML scenario file into a validated, immutable `Scenario`."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from components.scenario.errors import ScenarioError
+from components.scenario.load_objects import read_obstacles, read_part, read_tool
+from components.scenario.load_settings import read_camera, read_faults, read_robot, read_timing
+from components.scenario.reader import TableReader
+from components.scenario.scenario import Scenario
+
+FORMAT_VERSION = 1
+
+
+def parse_scenario(data: dict[str, Any], file: str) -> Scenario:
+    """Validate a parsed TOML document (see `scenarios/README.md` for the format).
+
+    Args:
+        data: The TOML document as a dict.
+        file: Name used in error messages and kept as `Scenario.source`.
+
+    Raises:
+        ScenarioError: On a missing, mistyped, out-of-range or unknown field.
+    """
+    root = TableReader(data, file)
+    head = root.table("scenario")
+    version = head.integer("format_version")
+    if version != FORMAT_VERSION:
+        raise head.error("format_version", f"expected {FORMAT_VERSION}, got {version}")
+    name, description = head.string("name"), head.string("description", "")
+    head.finish()
+    timing = read_timing(root.table("timing", {}))
+    tool = read_tool(root.table("tool"))
+    part = read_part(root.table("part"))
+    tag_ids = [t.id for t in (*part.tags, *tool.tags)]
+    if len(set(tag_ids)) != len(tag_ids):
+        raise root.error("part.tags", f"tag ids must be unique across objects, got {tag_ids}")
+    scenario = Scenario(
+        name=name,
+        description=description,
+        source=file,
+        robot=read_robot(root.table("robot")),
+        timing=timing,
+        camera=read_camera(root.table("camera", {}), timing),
+        tool=tool,
+        part=part,
+        obstacles=read_obstacles(root),
+        faults=read_faults(root, set(tag_ids)),
+    )
+    root.finish()
+    return scenario
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Load and validate a scenario file.
+
+    Args:
+        path: A TOML scenario file.
+
+    Returns:
+        The scenario (frozen dataclasses).
+
+    Raises:
+        ScenarioError: If the file is unreadable, not TOML, or does not validate; the
+            message names the file, the field path and what is expected.
+    """
+    file = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError(file, "", f"cannot read: {exc.strerror}") from exc
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(file, "", f"not valid TOML: {exc}") from exc
+    return parse_scenario(data, file)
