@@ -21,7 +21,14 @@ def rpy_matrix(rpy_rad: npt.ArrayLike) -> npt.NDArray[np.float64]:
         The 3x3 rotation matrix.
     """
     r, p, y = (float(a) for a in np.asarray(rpy_rad, dtype=np.float64))
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(r),
+        math.sin(r),
+        math.cos(p),
+        math.sin(p),
+        math.cos(y),
+        math.sin(y),
+    )
     return np.array(
         [
             [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],

@@ -124,7 +124,9 @@ def _base(r: TableReader | None) -> BaseLocalisationFault:
     if r is None:
         return BaseLocalisationFault()
     f = BaseLocalisationFault(
-        r.boolean("enabled", True), r.number("radius_m", minimum=0.0), r.number("yaw_deg", minimum=0.0)
+        r.boolean("enabled", True),
+        r.number("radius_m", minimum=0.0),
+        r.number("yaw_deg", minimum=0.0),
     )
     r.finish()
     return f

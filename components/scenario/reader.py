@@ -76,7 +76,11 @@ class TableReader:
     def _check_number(
         self, key: str, value: Any, minimum: float | None, maximum: float | None, positive: bool
     ) -> float:
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not math.isfinite(value)
+        ):
             raise self.error(key, f"expected a finite number, got {value!r}")
         value = float(value)
         if positive and value <= 0.0:

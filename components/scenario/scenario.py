@@ -61,7 +61,9 @@ class Scenario:
         ]
         frames += [
             ExtraFrame(
-                f"{self.tool.name}_tag_{tag.id}", holder, matrix_tuple(T_holder_tool @ tag.pose.matrix())
+                f"{self.tool.name}_tag_{tag.id}",
+                holder,
+                matrix_tuple(T_holder_tool @ tag.pose.matrix()),
             )
             for tag in self.tool.tags
         ]

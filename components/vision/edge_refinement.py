@@ -5,7 +5,7 @@ along each edge of the initial quad, sample points; at each point search along t
 normal for the dark-to-light step, as the centroid of the squared positive intensity gradient;
 fit a line to these edge points (weighted total least squares) and intersect neighbouring
 lines. Iterating twice makes the result independent of the initial corners to ~0.05 px even
-when they are 2 px off (corners from a decimated image). Everything is in OpenCV's pixel
+when they are 2-3 px off (corners from a decimated image). Everything is in OpenCV's pixel
 convention (pixel centres at integer coordinates), so no half-pixel shift is introduced.
 """
 
@@ -29,14 +29,17 @@ class EdgeRefinementConfig:
         samples_per_edge: Edge points per edge and pass (>= 3).
         search_step_px: Step of the normal search, in pixels.
         gradient_half_width_px: Half the baseline of the central difference, in pixels.
-        max_search_px: Largest search half-range, in pixels. The range used is half a tag
-            cell, clipped to [1, max_search_px], so the search stays inside the border cell.
+        search_cells: Search half-range, in tag cells (the border is 1 cell wide and the
+            nearest data edge with the same polarity 2 cells in), clipped to
+            [1, max_search_px] pixels.
+        max_search_px: Largest search half-range, in pixels.
     """
 
     iterations: int = 2
     samples_per_edge: int = 12
     search_step_px: float = 0.25
     gradient_half_width_px: float = 1.0
+    search_cells: float = 0.75
     max_search_px: float = 3.0
 
     def __post_init__(self) -> None:
@@ -52,6 +55,8 @@ class EdgeRefinementConfig:
         if abs(ratio - round(ratio)) > 1e-9:
             raise InvalidConfig(name, "gradient_half_width_px", self.gradient_half_width_px,
                                 "a multiple of search_step_px")
+        if not 0.0 < self.search_cells <= 1.5:
+            raise InvalidConfig(name, "search_cells", self.search_cells, "in (0, 1.5]")
         if self.max_search_px < 1.0:
             raise InvalidConfig(name, "max_search_px", self.max_search_px, ">= 1")
 
@@ -104,7 +109,8 @@ def _edge_points(
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """Sub-pixel edge points (n, 4, m, 2) and their weights (n, 4, m)."""
     length, d, n = _edge_geometry(corners)
-    r = np.clip(length.min(axis=1) / 16.0, 1.0, cfg.max_search_px)  # (n,) half a cell
+    cell = length.min(axis=1) / 8.0  # (n,) px
+    r = np.clip(cfg.search_cells * cell, 1.0, cfg.max_search_px)
     margin = r + cfg.gradient_half_width_px
     t = (np.arange(cfg.samples_per_edge) + 0.5) / cfg.samples_per_edge
     s = margin[:, None, None] + t * (length[..., None] - 2.0 * margin[:, None, None])

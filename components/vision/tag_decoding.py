@@ -37,13 +37,21 @@ class DecodeResult(NamedTuple):
     contrast: npt.NDArray[np.float64]  # (n,) white margin minus black border, grey levels
 
 
+_BIT_WEIGHTS = np.left_shift(np.uint64(1), np.arange(DATA_CELLS**2, dtype=np.uint64))
+
+
+def _pack(bits: npt.NDArray[np.bool_]) -> npt.NDArray[np.uint64]:
+    """Pack (..., 36) bits into (...,) uint64 codes."""
+    return (bits.astype(np.uint64) * _BIT_WEIGHTS).sum(axis=-1, dtype=np.uint64)
+
+
 @cache
-def _code_table() -> npt.NDArray[np.bool_]:
-    """All 36h11 codes in rotation 0, white = True; (587, 36)."""
+def _code_table() -> npt.NDArray[np.uint64]:
+    """All 36h11 codes in rotation 0, white = 1, packed; (587,)."""
     d = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11)
     rows = [d.getBitsFromByteList(d.bytesList[i : i + 1], DATA_CELLS).reshape(-1)
             for i in range(d.bytesList.shape[0])]
-    table = np.array(rows, dtype=bool)
+    table = _pack(np.array(rows, dtype=bool))
     table.setflags(write=False)
     return table
 
@@ -116,7 +124,8 @@ def decode_candidates(
     # rotated by s quarter turns counter-clockwise
     rotated = np.stack([np.rot90(bits, k=s, axes=(1, 2)) for s in range(4)], axis=1)
     table = _code_table()
-    dist = (rotated.reshape(n, 4, 1, -1) != table[None, None]).sum(axis=-1)  # (n, 4, 587)
+    codes = _pack(rotated.reshape(n, 4, -1))  # (n, 4)
+    dist = np.bitwise_count(codes[:, :, None] ^ table[None, None, :])  # (n, 4, 587)
     flat = dist.reshape(n, -1).argmin(axis=1)
     rotation, tag_id = np.divmod(flat, table.shape[0])
     hamming = dist.reshape(n, -1)[np.arange(n), flat]

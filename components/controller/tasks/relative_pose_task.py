@@ -113,9 +113,7 @@ class RelativePoseTask(Task):
         if self.measured and self.name in reference.measurements:
             T_current = as_se3(reference.measurements[self.name], self.name)
         terms = compute_se3_error(T_current, T_ref, J_rel, nu_ref)
-        return TaskTerms(
-            terms.error, terms.jacobian, -self.gain * terms.error - terms.feedforward
-        )
+        return TaskTerms(terms.error, terms.jacobian, -self.gain * terms.error - terms.feedforward)
 
     def _target_placement(self) -> pin.SE3:
         if self._target_id is None:
@@ -126,12 +124,11 @@ class RelativePoseTask(Task):
         self, robot: RobotModel, q: FloatArray
     ) -> tuple[pin.SE3, FloatArray]:
         model, data = robot.model, self._data
+        pin.computeJointJacobians(model, data, q)  # also the joint placements at q
+        J_a = pin.getFrameJacobian(model, data, self._frame_id, _LOCAL)
         if self._target_id is None:
-            J_a = pin.computeFrameJacobian(model, data, q, self._frame_id, _LOCAL)
             pin.updateFramePlacement(model, data, self._frame_id)
             return self._T_world_target.actInv(data.oMf[self._frame_id]), J_a
-        pin.computeJointJacobians(model, data, q)
-        J_a = pin.getFrameJacobian(model, data, self._frame_id, _LOCAL)
         J_b = pin.getFrameJacobian(model, data, self._target_id, _LOCAL)
         pin.updateFramePlacement(model, data, self._frame_id)
         pin.updateFramePlacement(model, data, self._target_id)

@@ -74,7 +74,7 @@ class Task(ABC):
 
     def __init__(self, name: str, gain: float) -> None:
         if not np.isfinite(gain) or gain < 0.0:
-            raise InvalidControllerConfig(f"task {name!r}: gain must be finite and >= 0, got {gain}")
+            raise InvalidControllerConfig(f"task {name!r}: gain must be finite and >= 0: {gain}")
         self.name = name
         self.gain = float(gain)
 

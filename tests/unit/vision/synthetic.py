@@ -36,7 +36,9 @@ class PinholeCamera:
     height_px: int
 
 
-def default_camera(width_px: int = 640, height_px: int = 480, hfov_deg: float = 60.0) -> PinholeCamera:
+def default_camera(
+    width_px: int = 640, height_px: int = 480, hfov_deg: float = 60.0
+) -> PinholeCamera:
     """A camera with square pixels and the principal point at the image centre."""
     f = 0.5 * width_px / np.tan(np.radians(hfov_deg) / 2.0)
     K = np.array(
@@ -228,3 +230,36 @@ def object_scene(
         planes.append((tag_planar_texture(spec.tag_id, spec.size_m), T_cam_tag))
         truth[spec.tag_id] = project(camera, T_cam_tag, tag_corners_3d(spec.size_m))
     return Scene(textured_background(camera, rng), tuple(planes)), truth
+
+
+def occlude(
+    image: npt.NDArray[np.float64], polygon_px: npt.NDArray[np.float64], value: float = 90.0
+) -> npt.NDArray[np.float64]:
+    """Copy of ``image`` with the polygon (k, 2) in pixels filled with a flat grey."""
+    out = image.copy()
+    pts = np.round(polygon_px * 16).astype(np.int32).reshape(-1, 1, 2)
+    cv2.fillPoly(out, [pts], color=float(value), lineType=cv2.LINE_AA, shift=4)
+    return out
+
+
+def checkerboard_texture(squares: int = 8, texels: int = 16) -> npt.NDArray[np.uint8]:
+    """A squares x squares checkerboard, (squares * texels)^2 uint8."""
+    ij = np.indices((squares, squares)).sum(axis=0) % 2
+    return (np.kron(ij, np.ones((texels, texels))) * 255).astype(np.uint8)
+
+
+def random_blocks_texture(rng: np.random.Generator, cells: int = 24, texels: int = 8,
+                          ) -> npt.NDArray[np.uint8]:
+    """Random black/white blocks (a QR-code-like clutter), (cells * texels)^2 uint8."""
+    bits = rng.integers(0, 2, size=(cells, cells))
+    return (np.kron(bits, np.ones((texels, texels))) * 255).astype(np.uint8)
+
+
+def pose_error(
+    T_est: npt.NDArray[np.float64], T_true: npt.NDArray[np.float64]
+) -> tuple[float, float]:
+    """Position error in millimetres and orientation error in degrees of T_est vs T_true."""
+    pos_mm = float(np.linalg.norm(T_est[:3, 3] - T_true[:3, 3]) * 1e3)
+    R = T_est[:3, :3].T @ T_true[:3, :3]
+    c = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
+    return pos_mm, float(np.degrees(np.arccos(c)))

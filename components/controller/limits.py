@@ -1,0 +1,108 @@
+"""Box bounds on the command: velocity limits and position limits by velocity damping."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+from components.controller.control_space import ControlSpace
+from components.controller.errors import InvalidControllerConfig
+from components.robot_model import RobotModel
+
+FloatArray = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class LimitsConfig:
+    """Command limits.
+
+    Attributes:
+        base_linear_speed_m_s: Bound on each linear component of the base command.
+        base_angular_speed_rad_s: Bound on each angular component of the base command.
+        joint_velocity_scale: Fraction of the URDF joint velocity limits allowed, in (0, 1].
+        position_margin: Distance kept from the joint position limits (rad or m).
+        position_horizon_s: A joint may only move towards a limit at a speed that keeps it
+            inside within this time; must be at least the control period.
+    """
+
+    base_linear_speed_m_s: float = 0.5
+    base_angular_speed_rad_s: float = 1.0
+    joint_velocity_scale: float = 1.0
+    position_margin: float = 0.01
+    position_horizon_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        positive = {
+            "base_linear_speed_m_s": self.base_linear_speed_m_s,
+            "base_angular_speed_rad_s": self.base_angular_speed_rad_s,
+            "position_horizon_s": self.position_horizon_s,
+        }
+        for key, value in positive.items():
+            if not (np.isfinite(value) and value > 0.0):
+                raise InvalidControllerConfig(f"{key} must be finite and > 0, got {value}")
+        if not 0.0 < self.joint_velocity_scale <= 1.0:
+            raise InvalidControllerConfig(
+                f"joint_velocity_scale must be in (0, 1], got {self.joint_velocity_scale}"
+            )
+        if self.position_margin < 0.0:
+            raise InvalidControllerConfig(f"position_margin must be >= 0: {self.position_margin}")
+
+
+class Bounds(NamedTuple):
+    """lower ≤ u ≤ upper, (nu,) each; lower ≤ upper always; ±inf where unbounded."""
+
+    lower: FloatArray
+    upper: FloatArray
+
+
+class LimitTables(NamedTuple):
+    """Per-command constants of the bounds, computed once per robot."""
+
+    speed: FloatArray  # (nu,) symmetric velocity bound
+    joint_u: FloatArray  # indices in u of the position-limited joints
+    joint_q: FloatArray  # their indices in q
+    q_min: FloatArray  # their lower limits, margin included
+    q_max: FloatArray  # their upper limits, margin included
+
+
+def build_limit_tables(robot: RobotModel, space: ControlSpace, config: LimitsConfig) -> LimitTables:
+    """Velocity bounds of every command and the position limits of the actuated joints."""
+    model = robot.model
+    speed = np.full(space.nu, np.inf)
+    if robot.spec.base == "planar":
+        angular = [k for k in space.base_index if space.v_index[k] == 2]  # v = (vx, vy, wz)
+        speed[list(space.base_index)] = config.base_linear_speed_m_s
+        speed[angular] = config.base_angular_speed_rad_s
+    v_limit = np.asarray(model.velocityLimit, dtype=np.float64)
+    joint_v = np.array([space.v_index[k] for k in space.joint_index], dtype=np.intp)
+    speed[list(space.joint_index)] = config.joint_velocity_scale * v_limit[joint_v]
+    lo = np.asarray(model.lowerPositionLimit)[list(robot.actuated_q_index)]
+    hi = np.asarray(model.upperPositionLimit)[list(robot.actuated_q_index)]
+    finite = np.isfinite(lo) & np.isfinite(hi) & (hi - lo < 1e6)
+    width = np.where(finite, hi - lo, 0.0)
+    margin = np.minimum(config.position_margin, 0.25 * width)
+    return LimitTables(
+        speed=speed,
+        joint_u=np.array(space.joint_index, dtype=np.intp)[finite],
+        joint_q=np.array(robot.actuated_q_index, dtype=np.intp)[finite],
+        q_min=(lo + margin)[finite],
+        q_max=(hi - margin)[finite],
+    )
+
+
+def compute_command_bounds(tables: LimitTables, q: FloatArray, config: LimitsConfig) -> Bounds:
+    """Bounds on u at configuration q.
+
+    A joint at q moving at u for `position_horizon_s` must stay inside [q_min, q_max]; a joint
+    already outside may only move back, at most at its speed limit.
+    """
+    lower, upper = -tables.speed.copy(), tables.speed.copy()
+    qj = q[tables.joint_q]
+    h = config.position_horizon_s
+    j = tables.joint_u
+    lower[j] = np.maximum(lower[j], np.minimum((tables.q_min - qj) / h, upper[j]))
+    upper[j] = np.minimum(upper[j], np.maximum((tables.q_max - qj) / h, lower[j]))
+    return Bounds(lower, upper)

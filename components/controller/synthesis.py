@@ -1,0 +1,168 @@
+"""Controller synthesis: from the kind of a plan part's edge to the prioritised task list.
+
+Paper §III-B: at most three levels, in decreasing priority,
+
+1. the system-specific task — the mobile base follows its planned trajectory; a humanoid keeps
+   its feet and centre of mass on the plan (quasi-static balance);
+2. the edge-specific task — on edges between pre-grasp and grasp (in either direction: the
+   approach, the insertion of the tool into a hole, the retreat out of it) the relative pose of
+   the gripper w.r.t. the handle it approaches; on edges between grasp-placement and pre-place
+   (placing and lifting) the relative pose of the held object w.r.t. the contact surface; both
+   MEASURED by vision; none on other edges (transit, transfer);
+3. the posture task — the actuated joints follow the plan.
+
+``open_loop=True`` omits the measured task (the paper's comparison: the same plan, posture only).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from components.controller.errors import InvalidControllerConfig, UnknownEdgeKind
+from components.controller.tasks import (
+    BaseTrajectoryTask,
+    ComTask,
+    FramePoseTask,
+    PostureTask,
+    RelativePoseTask,
+    Task,
+)
+from components.robot_model import RobotModel
+
+TaskRole = Literal["system", "gripper_in_handle", "object_in_surface", "posture"]
+
+GRIPPER_IN_HANDLE = "gripper_in_handle"
+OBJECT_IN_SURFACE = "object_in_surface"
+
+EDGE_KIND_ROLES: Mapping[str, tuple[TaskRole, ...]] = MappingProxyType(
+    {
+        "transit": ("system", "posture"),
+        "transfer": ("system", "posture"),
+        "approach": ("system", "gripper_in_handle", "posture"),
+        "insert": ("system", "gripper_in_handle", "posture"),
+        "retreat": ("system", "gripper_in_handle", "posture"),
+        "place": ("system", "object_in_surface", "posture"),
+        "lift": ("system", "object_in_surface", "posture"),
+    }
+)
+"""Edge kind → task roles, highest priority first (one level per role)."""
+
+
+@dataclass(frozen=True)
+class PartFrames:
+    """What the edge-specific task of a part relates, from the plan's part record.
+
+    Attributes:
+        gripper_frame: Robot frame of the gripper (for Tiago: the drill tip).
+        T_world_handle: Pose of the handle (a hole of the part) in the world, 4x4 rows.
+        object_frame: Robot frame rigidly attached to the held object (its planned grasp).
+        T_world_surface: Pose of the contact surface in the world, 4x4 rows.
+    """
+
+    gripper_frame: str | None = None
+    T_world_handle: tuple[tuple[float, ...], ...] | None = None
+    object_frame: str | None = None
+    T_world_surface: tuple[tuple[float, ...], ...] | None = None
+
+
+@dataclass(frozen=True)
+class SynthesisGains:
+    """Gains λ of each role (1/s) and the base's heading correction (1/m)."""
+
+    system: float = 2.0
+    edge: float = 2.0
+    posture: float = 1.0
+    base_lateral: float = 4.0
+
+
+@dataclass(frozen=True)
+class HumanoidFrames:
+    """The humanoid system task: the sole frames kept on the plan and the CoM axes."""
+
+    feet: tuple[str, ...] = ("left_sole_link", "right_sole_link")
+    com_axes: tuple[int, ...] = (0, 1, 2)
+
+
+def build_controller(
+    robot: RobotModel,
+    part_kind: str,
+    frames: PartFrames = PartFrames(),
+    *,
+    open_loop: bool = False,
+    gains: SynthesisGains = SynthesisGains(),
+    humanoid: HumanoidFrames = HumanoidFrames(),
+) -> tuple[tuple[Task, ...], ...]:
+    """The levels of the controller of one plan part.
+
+    Args:
+        robot: Robot model.
+        part_kind: Edge kind of the part (a key of `EDGE_KIND_ROLES`).
+        frames: Frames of the edge-specific task (needed for approach/place kinds).
+        open_loop: Omit the measured edge-specific task.
+        gains: Task gains.
+        humanoid: Feet and CoM of a free-flyer robot's system task.
+
+    Returns:
+        Levels in decreasing priority, each a tuple of tasks; empty levels are dropped.
+
+    Raises:
+        UnknownEdgeKind: If the kind is not in the table.
+        InvalidControllerConfig: If the frames the kind needs are missing.
+    """
+    if part_kind not in EDGE_KIND_ROLES:
+        raise UnknownEdgeKind(part_kind, EDGE_KIND_ROLES)
+    levels = []
+    for role in EDGE_KIND_ROLES[part_kind]:
+        if open_loop and role in (GRIPPER_IN_HANDLE, OBJECT_IN_SURFACE):
+            continue
+        level = _build_role(robot, role, frames, gains, humanoid)
+        if level:
+            levels.append(level)
+    return tuple(levels)
+
+
+def _build_role(
+    robot: RobotModel,
+    role: TaskRole,
+    frames: PartFrames,
+    gains: SynthesisGains,
+    humanoid: HumanoidFrames,
+) -> tuple[Task, ...]:
+    if role == "posture":
+        return (PostureTask(robot, gain=gains.posture),)
+    if role == "system":
+        return _system_tasks(robot, gains, humanoid)
+    if role == GRIPPER_IN_HANDLE:
+        frame, target, what = frames.gripper_frame, frames.T_world_handle, "gripper/handle"
+    else:
+        frame, target, what = frames.object_frame, frames.T_world_surface, "object/surface"
+    if frame is None or target is None:
+        raise InvalidControllerConfig(f"role {role!r} needs the {what} frames, got {frames}")
+    return (
+        RelativePoseTask(
+            robot, role, frame, T_world_target=_matrix(target), measured=True, gain=gains.edge
+        ),
+    )
+
+
+def _system_tasks(
+    robot: RobotModel, gains: SynthesisGains, humanoid: HumanoidFrames
+) -> tuple[Task, ...]:
+    if robot.spec.base == "planar":
+        return (BaseTrajectoryTask(robot, gain=gains.system, lateral_gain=gains.base_lateral),)
+    if robot.spec.base == "free_flyer":
+        feet = tuple(
+            FramePoseTask(robot, f"foot_{name}", name, gain=gains.system) for name in humanoid.feet
+        )
+        return (*feet, ComTask(robot, axes=humanoid.com_axes, gain=gains.system))
+    return ()
+
+
+def _matrix(rows: tuple[tuple[float, ...], ...]) -> npt.NDArray[np.float64]:
+    return np.array(rows, dtype=np.float64)

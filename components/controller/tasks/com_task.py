@@ -1,0 +1,53 @@
+"""Centre-of-mass task (humanoid quasi-static balance, with the feet tasks)."""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from components.controller.errors import InvalidControllerConfig
+from components.controller.tasks.task import Reference, Task, TaskTerms
+from components.robot_model import RobotModel
+
+FloatArray = npt.NDArray[np.float64]
+
+
+class ComTask(Task):
+    """Error e = c(q_ref) − c(q) on the selected world axes (m), eq. (2)."""
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        name: str = "com",
+        *,
+        axes: tuple[int, ...] = (0, 1, 2),
+        gain: float = 1.0,
+    ) -> None:
+        """Build the task.
+
+        Args:
+            robot: Robot model (free-flyer root for a humanoid).
+            name: Task name.
+            axes: World axes controlled (0 = x, 1 = y, 2 = z); (0, 1) for balance only.
+            gain: λ, in 1/s.
+        """
+        super().__init__(name, gain)
+        if not axes or any(a not in (0, 1, 2) for a in axes) or len(set(axes)) != len(axes):
+            raise InvalidControllerConfig(f"task {name!r}: axes must be distinct in 0..2: {axes}")
+        self._axes = list(axes)
+        self._data = robot.model.createData()
+
+    @property
+    def dim(self) -> int:
+        return len(self._axes)
+
+    def compute_terms(self, robot: RobotModel, q: FloatArray, reference: Reference) -> TaskTerms:
+        """Error, Jacobian (−J_com) and desired rate."""
+        model, data = robot.model, self._data
+        pin.centerOfMass(model, data, reference.q, reference.v)
+        com_ref = data.com[0][self._axes]
+        feedforward = data.vcom[0][self._axes]
+        J_com = pin.jacobianCenterOfMass(model, data, q)  # also computes data.com[0] at q
+        error = com_ref - data.com[0][self._axes]
+        return TaskTerms(error, -J_com[self._axes], -self.gain * error - feedforward)

@@ -1,0 +1,162 @@
+"""Damped Newton–Raphson projection of a configuration onto a constraint set."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from components.planner.constraints.constraint_set import ConstraintSet
+
+
+@dataclass(frozen=True)
+class ProjectorConfig:
+    """Settings of the projector.
+
+    Attributes:
+        tolerance: Convergence threshold on the residual's infinity norm (m, rad).
+        max_iterations: Newton iterations before giving up.
+        damping: Levenberg–Marquardt damping added to ``J Jᵀ``.
+        max_step: Largest velocity-space step per iteration (norm, rad or m).
+    """
+
+    tolerance: float = 1e-9
+    max_iterations: int = 40
+    damping: float = 1e-6
+    max_step: float = 0.5
+
+
+class Projection(NamedTuple):
+    """Result of `project`.
+
+    Attributes:
+        q: (nq,) last iterate (on the constraints when `converged`), inside joint limits.
+        converged: True when the residual is below the tolerance.
+        error: Residual infinity norm at `q`.
+        iterations: Newton iterations used.
+    """
+
+    q: npt.NDArray[np.float64]
+    converged: bool
+    error: float
+    iterations: int
+
+
+class JointBounds(NamedTuple):
+    """Position limits of the bounded (one-dimensional) joints.
+
+    Attributes:
+        q_index: (k,) indices in q.
+        v_index: (k,) matching indices in v.
+        lower: (k,) lower limits.
+        upper: (k,) upper limits.
+    """
+
+    q_index: npt.NDArray[np.int64]
+    v_index: npt.NDArray[np.int64]
+    lower: npt.NDArray[np.float64]
+    upper: npt.NDArray[np.float64]
+
+    @classmethod
+    def from_model(cls, model: pin.Model) -> JointBounds:
+        """Limits of every joint with nq = nv = 1."""
+        qi, vi = [], []
+        for joint in model.joints[1:]:
+            if joint.nq == 1 and joint.nv == 1:
+                qi.append(joint.idx_q)
+                vi.append(joint.idx_v)
+        q_index = np.array(qi, dtype=np.int64)
+        return cls(
+            q_index,
+            np.array(vi, dtype=np.int64),
+            np.asarray(model.lowerPositionLimit)[q_index],
+            np.asarray(model.upperPositionLimit)[q_index],
+        )
+
+    def clip(self, q: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        q = q.copy()
+        q[self.q_index] = np.clip(q[self.q_index], self.lower, self.upper)
+        return q
+
+    def contains(self, q: npt.NDArray[np.float64], eps: float = 1e-12) -> bool:
+        x = q[self.q_index]
+        return bool(np.all(x >= self.lower - eps) and np.all(x <= self.upper + eps))
+
+
+def _newton_step(
+    J: npt.NDArray[np.float64], e: npt.NDArray[np.float64], damping: float
+) -> npt.NDArray[np.float64]:
+    # min ||dq||² s.t. J dq = -e, damped: dq = -Jᵀ (J Jᵀ + λ I)⁻¹ e
+    A = J @ J.T + damping * np.eye(J.shape[0])
+    return -J.T @ np.linalg.solve(A, e)
+
+
+def project(
+    constraints: ConstraintSet,
+    q0: npt.NDArray[np.float64],
+    active_v: npt.NDArray[np.int64],
+    bounds: JointBounds,
+    config: ProjectorConfig = ProjectorConfig(),
+) -> Projection:
+    """Project `q0` onto ``constraints`` moving only the velocity components `active_v`.
+
+    Joints at a limit whose step would push further out are frozen for that iteration, and
+    every iterate is clipped into the limits, so the result always respects them.
+
+    Args:
+        constraints: The constraint set (its model defines q and v).
+        q0: (nq,) start configuration.
+        active_v: Indices in v of the degrees of freedom that may move.
+        bounds: Joint position limits.
+        config: Tolerances and step sizes.
+
+    Returns:
+        The projection; `converged` False when the limits, a singularity or the iteration
+        budget stop it (an expected outcome, not an error).
+    """
+    model = constraints.model
+    q = bounds.clip(np.asarray(q0, dtype=np.float64))
+    limited = dict(zip(bounds.v_index.tolist(), range(len(bounds.v_index)), strict=True))
+    err = np.inf
+    for iteration in range(config.max_iterations + 1):
+        e, J = constraints.compute(q)
+        err = float(np.max(np.abs(e))) if e.size else 0.0
+        if err < config.tolerance:
+            return Projection(q, True, err, iteration)
+        if iteration == config.max_iterations:
+            break
+        active = np.asarray(active_v)
+        dq = _newton_step(J[:, active], e, config.damping)
+        blocked = _blocked(q, active, dq, limited, bounds)
+        if blocked.any():
+            active = active[~blocked]
+            dq = _newton_step(J[:, active], e, config.damping)
+        norm = float(np.linalg.norm(dq))
+        if norm > config.max_step:
+            dq *= config.max_step / norm
+        v = np.zeros(model.nv)
+        v[active] = dq
+        q = bounds.clip(pin.integrate(model, q, v))
+    return Projection(q, False, err, config.max_iterations)
+
+
+def _blocked(
+    q: npt.NDArray[np.float64],
+    active: npt.NDArray[np.int64],
+    dq: npt.NDArray[np.float64],
+    limited: dict[int, int],
+    bounds: JointBounds,
+) -> npt.NDArray[np.bool_]:
+    out = np.zeros(len(active), dtype=bool)
+    for k, vi in enumerate(active.tolist()):
+        j = limited.get(vi)
+        if j is None:
+            continue
+        x = q[bounds.q_index[j]]
+        out[k] = (x <= bounds.lower[j] + 1e-12 and dq[k] < 0) or (
+            x >= bounds.upper[j] - 1e-12 and dq[k] > 0
+        )
+    return out

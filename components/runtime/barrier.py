@@ -1,0 +1,76 @@
+"""The tick barrier (DESIGN §4.3): when a tick may run, and exactly what its inbox holds.
+
+Pure logic, no I/O. For a tick at time t, a barrier input with producer period P and lag L is
+satisfied once a message stamped at or after ``floor((t - L) / P) * P`` has arrived (producers
+publish one message per period, in order, so every earlier one has arrived too). The inbox of
+tick t holds every buffered message stamped at or before ``t - L``, in canonical order. With
+this rule the inbox does not depend on arrival timing.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Mapping
+
+from bus_schemas import Message
+from components.runtime.contract import InputSpec
+
+
+def canonical_key(item: tuple[str, Message]) -> tuple[int, str, str, int]:
+    """Sort key of an inbox entry: stamp, source, topic, seq."""
+    topic, message = item
+    h = message.header
+    return (h.stamp_ns, h.source, topic, h.seq)
+
+
+class InputBuffer:
+    """Messages received and not yet consumed, per input topic."""
+
+    def __init__(self, inputs: Mapping[str, InputSpec]) -> None:
+        self._inputs = dict(inputs)
+        self._pending: dict[str, deque[Message]] = {t: deque() for t in inputs}
+        self._latest_stamp: dict[str, int] = {}
+
+    def add(self, topic: str, message: Message) -> None:
+        """Buffer a decoded message of an input topic."""
+        self._pending[topic].append(message)
+        stamp = message.header.stamp_ns
+        self._latest_stamp[topic] = max(stamp, self._latest_stamp.get(topic, stamp))
+
+    def waiting_for(self, now_ns: int) -> list[str]:
+        """The inputs that keep tick `now_ns` from running (empty: it may run)."""
+        missing = []
+        for topic, spec in self._inputs.items():
+            if spec.policy == "barrier":
+                due = now_ns - spec.lag_ns
+                if due < 0:
+                    continue
+                required = (due // spec.period_ns) * spec.period_ns
+                if self._latest_stamp.get(topic, -1) < required:
+                    missing.append(topic)
+            elif spec.policy == "latched" and topic not in self._latest_stamp:
+                missing.append(topic)
+        return missing
+
+    def take(self, now_ns: int) -> list[tuple[str, Message]]:
+        """Remove and return the inbox of tick `now_ns`, in canonical order."""
+        inbox: list[tuple[str, Message]] = []
+        for topic, spec in self._inputs.items():
+            pending = self._pending[topic]
+            if spec.policy in {"async", "latched"}:
+                inbox.extend((topic, m) for m in pending)
+                pending.clear()
+                continue
+            limit = now_ns - spec.lag_ns
+            while pending and pending[0].header.stamp_ns <= limit:
+                inbox.append((topic, pending.popleft()))
+        inbox.sort(key=canonical_key)
+        return inbox
+
+    def take_all(self) -> list[tuple[str, Message]]:
+        """Everything pending, in canonical order (event-driven components)."""
+        inbox = [(t, m) for t, pending in self._pending.items() for m in pending]
+        for pending in self._pending.values():
+            pending.clear()
+        inbox.sort(key=canonical_key)
+        return inbox

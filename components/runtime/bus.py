@@ -1,0 +1,134 @@
+"""The Zenoh layer: sessions, publishers, subscribers and liveliness. The only zenoh user.
+
+Default set-up (DESIGN §4.5): peer mode on loopback, multicast scouting off, explicit
+endpoints chosen by the launcher; router mode and ``--connect`` for several hosts. Control
+traffic uses congestion control BLOCK (DROP loses messages under load, which would stall the
+barrier); bulk images get a lower priority so they never delay a control message.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Literal
+
+import zenoh
+
+from bus_schemas import DEFAULT_PREFIX, key_of, topic_of
+
+Mode = Literal["peer", "client", "router"]
+BULK_TOPICS = frozenset({"sim/image"})
+ALIVE = "_alive"
+
+
+@dataclass(frozen=True)
+class BusConfig:
+    """Where a run's traffic goes.
+
+    Attributes:
+        run_id: Namespaces every key of the run.
+        prefix: First chunk of every key.
+        mode: Zenoh session mode.
+        listen: Endpoints to listen on, e.g. ``tcp/127.0.0.1:7447``.
+        connect: Endpoints to connect to (the launcher's router, or another host).
+        multicast_scouting: Off by default: runs are hermetic.
+    """
+
+    run_id: str
+    prefix: str = DEFAULT_PREFIX
+    mode: Mode = "peer"
+    listen: tuple[str, ...] = ()
+    connect: tuple[str, ...] = ()
+    multicast_scouting: bool = False
+
+    def key(self, topic: str) -> str:
+        return key_of(self.prefix, self.run_id, topic)
+
+    def topic(self, key: str) -> str:
+        return topic_of(self.prefix, self.run_id, key)
+
+
+def zenoh_config(cfg: BusConfig) -> zenoh.Config:
+    """The Zenoh configuration of a `BusConfig`."""
+    conf = zenoh.Config()
+    conf.insert_json5("mode", json.dumps(cfg.mode))
+    conf.insert_json5("scouting/multicast/enabled", json.dumps(cfg.multicast_scouting))
+    conf.insert_json5("listen/endpoints", json.dumps(list(cfg.listen)))
+    conf.insert_json5("connect/endpoints", json.dumps(list(cfg.connect)))
+    return conf
+
+
+_INIT_LOG = threading.Lock()
+_log_initialised = False
+
+
+def _init_zenoh_log() -> None:
+    global _log_initialised
+    with _INIT_LOG:
+        if not _log_initialised:
+            zenoh.init_log_from_env_or("error")
+            _log_initialised = True
+
+
+class Bus:
+    """An open Zenoh session scoped to one run."""
+
+    def __init__(self, cfg: BusConfig) -> None:
+        _init_zenoh_log()
+        self.cfg = cfg
+        self.session = zenoh.open(zenoh_config(cfg))
+        self._entities: list[object] = []
+
+    def publisher(self, topic: str) -> Callable[[bytes], None]:
+        """A function that publishes payloads on a topic of the run."""
+        bulk = topic in BULK_TOPICS
+        pub = self.session.declare_publisher(
+            self.cfg.key(topic),
+            congestion_control=zenoh.CongestionControl.BLOCK,
+            priority=zenoh.Priority.DATA_LOW if bulk else zenoh.Priority.REAL_TIME,
+            express=not bulk,
+        )
+        self._entities.append(pub)
+        return pub.put
+
+    def subscribe(self, topic_pattern: str, callback: Callable[[str, bytes], None]) -> None:
+        """Call `callback(topic, payload)` for every sample on keys matching the pattern
+        (relative to the run, e.g. ``sim/joint_state`` or ``**``). Runs on a Zenoh thread."""
+
+        def on_sample(sample: zenoh.Sample) -> None:
+            callback(self.cfg.topic(str(sample.key_expr)), sample.payload.to_bytes())
+
+        self._entities.append(
+            self.session.declare_subscriber(self.cfg.key(topic_pattern), on_sample)
+        )
+
+    def declare_alive(self, component: str) -> None:
+        """Declare this component's liveliness token (gone when the process dies)."""
+        self._entities.append(
+            self.session.liveliness().declare_token(self.cfg.key(f"{ALIVE}/{component}"))
+        )
+
+    def watch_alive(self, callback: Callable[[str, bool], None]) -> None:
+        """Call `callback(component, alive)` when a token of the run appears or disappears
+        (with the tokens that already exist reported first)."""
+
+        def on_token(sample: zenoh.Sample) -> None:
+            component = str(sample.key_expr).rsplit("/", 1)[-1]
+            callback(component, sample.kind == zenoh.SampleKind.PUT)
+
+        self._entities.append(
+            self.session.liveliness().declare_subscriber(
+                self.cfg.key(f"{ALIVE}/*"), on_token, history=True
+            )
+        )
+
+    def close(self) -> None:
+        """Undeclare everything and close the session."""
+        for entity in reversed(self._entities):
+            undeclare = getattr(entity, "undeclare", None)
+            if undeclare is not None:
+                undeclare()
+        self._entities.clear()
+        self.session.close()

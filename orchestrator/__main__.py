@@ -1,0 +1,51 @@
+"""``python -m orchestrator``: the system's command line.
+
+Commands:
+    demo                  the smallest real run (recorder + two components), then `info`
+    info RUN.mcap         what a recording holds: channels, schemas, counts, time span, gaps
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+from components.recorder.reader import RecordingError
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m orchestrator", description=__doc__.split("\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    demo = sub.add_parser("demo", help="run the smallest real system and describe its recording")
+    demo.add_argument("--out", type=Path, default=None)
+    demo.add_argument("--seconds", type=float, default=2.0)
+    demo.add_argument("--seed", type=int, default=0)
+    info = sub.add_parser("info", help="describe a recording")
+    info.add_argument("recording", type=Path)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    logging.basicConfig(level="WARNING", format="%(levelname)s %(message)s")
+    if args.command == "demo":
+        from orchestrator.demo import run_demo
+
+        run_demo(args.out, args.seconds, args.seed)
+        return 0
+    if args.command == "info":
+        from orchestrator.recording_info import describe, format_info
+
+        try:
+            print(format_info(describe(args.recording)))
+        except RecordingError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        return 0
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,191 @@
+"""Tiago in SAPIEN: the sanitised URDF, the tool as a fixed link on the hand, stiff drives.
+
+Arm, torso and head joints are position-controlled like a real robot: each physics step the
+commanded velocity is integrated into the drive target (clipped to the joint limits) and is
+also the drive's velocity target, so a constant command is followed without lag. Gravity is
+off on the robot's links (ideal gravity compensation). The root is fixed in PhysX and moved
+kinematically by `set_base_pose` (see `sim/base.py`).
+"""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+import sapien
+
+from components.robot_model import RobotModel
+from components.scenario import Tool
+from sim import groups
+from sim.errors import SimError
+from sim.poses import from_sapien, planar_sapien, to_sapien
+from sim.tags import write_tag_mesh
+
+ARM_DRIVE = (2.0e4, 4.0e2)  # stiffness N m/rad, damping N m s/rad
+TORSO_DRIVE = (2.0e5, 1.0e4)  # stiffness N/m, damping N s/m
+TOOL_LINK_JOINT = "tool_fixed_joint"
+
+
+@dataclass(frozen=True)
+class DriveGains:
+    """Position-drive gains of the robot's joints."""
+
+    revolute: tuple[float, float] = ARM_DRIVE
+    prismatic: tuple[float, float] = TORSO_DRIVE
+
+
+def _add_tool_link(
+    builder: sapien.ArticulationBuilder,
+    tool: Tool,
+    T_holder_tool: npt.NDArray[np.float64],
+    assets: Path,
+) -> None:
+    holders = [lb for lb in builder.link_builders if lb.name == tool.holder_frame]
+    if not holders:
+        raise SimError(f"tool holder frame {tool.holder_frame!r} is not a link of the robot")
+    lb = builder.create_link_builder(holders[0])
+    lb.set_name(tool.name)
+    lb.set_joint_name(TOOL_LINK_JOINT)
+    lb.set_joint_properties("fixed", [], to_sapien(T_holder_tool), sapien.Pose())
+    lb.collision_groups = list(groups.TOOL_GROUPS)
+    volume = sum(float(np.prod(b.size_m)) for b in tool.boxes)
+    density = tool.mass_kg / volume
+    for box in tool.boxes:
+        half = [s / 2 for s in box.size_m]
+        pose = to_sapien(box.pose.matrix())
+        lb.add_box_collision(pose, half, density=density)
+        lb.add_box_visual(pose, half, material=(*box.color_rgb,))
+    bit = tool.bit
+    # SAPIEN cylinders run along their local x axis; the bit runs along z of its base frame.
+    T_bit = bit.pose.matrix() @ _z_to_x(bit.length_m / 2)
+    lb.add_cylinder_collision(
+        to_sapien(T_bit), bit.diameter_m / 2, bit.length_m / 2, density=density
+    )
+    lb.add_cylinder_visual(to_sapien(T_bit), bit.diameter_m / 2, bit.length_m / 2, (0.8, 0.8, 0.85))
+    for tag in tool.tags:
+        obj = write_tag_mesh(tag.id, tag.size_m, assets)
+        lb.add_visual_from_file(str(obj), to_sapien(tag.pose.matrix()))
+
+
+def _z_to_x(offset_z_m: float) -> npt.NDArray[np.float64]:
+    T = np.array(
+        [[0.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 0.0], [-1.0, 0.0, 0.0, 0.0], [0, 0, 0, 1.0]]
+    )
+    T[2, 3] = offset_z_m
+    return T
+
+
+class SimRobot:
+    """The robot articulation and its drives (mutable simulation state lives in PhysX)."""
+
+    def __init__(
+        self,
+        scene: sapien.Scene,
+        robot_model: RobotModel,
+        tool: Tool,
+        T_holder_tool: npt.ArrayLike,
+        assets: Path,
+        gains: DriveGains = DriveGains(),
+    ) -> None:
+        """Load the robot into `scene` with the tool at its TRUE pose in the holder frame.
+
+        Args:
+            scene: The SAPIEN scene.
+            robot_model: The shared robot model (its sanitised URDF is loaded).
+            tool: The tool held in the hand.
+            T_holder_tool: True pose of the tool in the holder frame (nominal ⊕ fault), 4x4.
+            assets: Folder for generated files (URDF copy, tag meshes).
+            gains: Drive gains.
+        """
+        urdf = assets / "robot.urdf"
+        urdf.write_text(robot_model.urdf_text)
+        loader = scene.create_urdf_loader()
+        builder = loader.load_file_as_articulation_builder(str(urdf))
+        for lb in builder.link_builders:
+            lb.collision_groups = list(groups.ROBOT_GROUPS)
+        _add_tool_link(builder, tool, np.asarray(T_holder_tool, dtype=np.float64), assets)
+        self.articulation = builder.build(fix_root_link=True)
+        self.joint_names = robot_model.spec.actuated_joints
+        by_name = {j.name: j for j in self.articulation.active_joints}
+        missing = [n for n in self.joint_names if n not in by_name]
+        if missing or len(by_name) != len(self.joint_names):
+            raise SimError(
+                f"SAPIEN joints {sorted(by_name)} differ from the spec ({missing} missing)"
+            )
+        self._joints = [by_name[n] for n in self.joint_names]
+        active = [j.name for j in self.articulation.active_joints]
+        self._to_sapien = np.array([active.index(n) for n in self.joint_names])
+        model = robot_model.model
+        self.lower = np.array([model.lowerPositionLimit[i] for i in robot_model.actuated_q_index])
+        self.upper = np.array([model.upperPositionLimit[i] for i in robot_model.actuated_q_index])
+        self.velocity_limit = np.array(
+            [model.velocityLimit[i] for i in robot_model.actuated_v_index]
+        )
+        self.links = {link.name: link for link in self.articulation.links}
+        self.tool_link = self.links[tool.name]
+        for link in self.articulation.links:
+            link.disable_gravity = True
+        for joint in self._joints:
+            k, c = gains.prismatic if joint.type == "prismatic" else gains.revolute
+            joint.set_drive_properties(k, c, 1e6, "force")
+        self._target = np.zeros(len(self._joints))
+        self._velocity = np.zeros(len(self._joints))
+
+    @classmethod
+    def asset_folder(cls) -> Path:
+        """A fresh temporary folder for generated assets."""
+        return Path(tempfile.mkdtemp(prefix="sim_assets_"))
+
+    def reset(self, q: npt.ArrayLike) -> None:
+        """Teleport the joints to `q` (spec order) at rest, drive targets there too."""
+        q = np.clip(np.asarray(q, dtype=np.float64), self.lower, self.upper)
+        qpos = np.zeros(len(q))
+        qpos[self._to_sapien] = q
+        self.articulation.set_qpos(qpos.astype(np.float32))
+        self.articulation.set_qvel(np.zeros(len(q), dtype=np.float32))
+        self._target = q.copy()
+        self._velocity = np.zeros(len(q))
+        self._apply()
+
+    def command(self, velocity: npt.ArrayLike) -> None:
+        """Set the commanded joint velocities (spec order, rad/s or m/s; clipped to limits)."""
+        v = np.asarray(velocity, dtype=np.float64)
+        if v.shape != self._target.shape or not np.all(np.isfinite(v)):
+            raise SimError(f"joint velocity command must be {self._target.shape} finite values")
+        self._velocity = np.clip(v, -self.velocity_limit, self.velocity_limit)
+
+    def advance(self, dt_s: float) -> None:
+        """Integrate the command into the drive targets for one physics step of `dt_s`."""
+        target = self._target + self._velocity * dt_s
+        clipped = np.clip(target, self.lower, self.upper)
+        self._velocity = np.where(clipped != target, 0.0, self._velocity)
+        self._target = clipped
+        self._apply()
+
+    def _apply(self) -> None:
+        for joint, target, velocity in zip(self._joints, self._target, self._velocity, strict=True):
+            joint.set_drive_target(float(target))
+            joint.set_drive_velocity_target(float(velocity))
+
+    def joint_positions(self) -> npt.NDArray[np.float64]:
+        """True joint positions, spec order (rad or m)."""
+        return np.asarray(self.articulation.get_qpos(), dtype=np.float64)[self._to_sapien]
+
+    def joint_velocities(self) -> npt.NDArray[np.float64]:
+        """True joint velocities, spec order (rad/s or m/s)."""
+        return np.asarray(self.articulation.get_qvel(), dtype=np.float64)[self._to_sapien]
+
+    def drive_targets(self) -> npt.NDArray[np.float64]:
+        """Current drive targets, spec order."""
+        return self._target.copy()
+
+    def set_base_pose(self, x_m: float, y_m: float, yaw_rad: float) -> None:
+        """Place the (kinematic) root at a planar pose."""
+        self.articulation.set_root_pose(planar_sapien(x_m, y_m, yaw_rad))
+
+    def link_pose(self, name: str) -> npt.NDArray[np.float64]:
+        """World pose of a link, 4x4 (KeyError if absent)."""
+        return from_sapien(self.links[name].entity_pose)

@@ -1,0 +1,106 @@
+"""The hierarchical solver against analytic references, on random problems."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from components.controller.hqp import HqpConfig, HqpLevel, solve_hqp
+from components.controller.limits import Bounds
+
+NU = 13
+
+
+def _levels(rng: np.random.Generator, rows=(3, 4, 5)) -> list[HqpLevel]:
+    return [HqpLevel(rng.standard_normal((m, NU)), rng.standard_normal(m)) for m in rows]
+
+
+def _unbounded() -> Bounds:
+    return Bounds(np.full(NU, -np.inf), np.full(NU, np.inf))
+
+
+def _pinv_cascade(levels: list[HqpLevel]) -> np.ndarray:
+    """Recursive pseudo-inverse with null-space projectors (Siciliano–Slotine)."""
+    u = np.zeros(NU)
+    P = np.eye(NU)
+    for A, b in levels:
+        AP_pinv = np.linalg.pinv(A @ P, rcond=1e-10)
+        u = u + AP_pinv @ (b - A @ u)
+        P = P - AP_pinv @ (A @ P)
+    return u
+
+
+def test_without_bounds_equals_the_pseudo_inverse_null_space_cascade(rng) -> None:
+    config = HqpConfig(damping=0.0)
+    for rows in [(3, 4, 5), (6, 6, 10), (2, 13), (6, 3, 3, 3)]:
+        for _ in range(10):
+            levels = _levels(rng, rows)
+            result = solve_hqp(levels, _unbounded(), config)
+            np.testing.assert_allclose(result.u, _pinv_cascade(levels), atol=1e-8)
+            assert result.qp_solves == 0
+
+
+def test_rank_deficient_levels_match_the_pseudo_inverse_cascade(rng) -> None:
+    config = HqpConfig(damping=0.0)
+    for _ in range(10):
+        levels = _levels(rng, (3, 4, 5))
+        # level 2 repeats a row of level 1 (conflicting target) and has a rank-2 block
+        A2 = levels[1].A.copy()
+        A2[0] = levels[0].A[1]
+        A2[3] = A2[1] + 2.0 * A2[2]
+        levels[1] = HqpLevel(A2, levels[1].b)
+        result = solve_hqp(levels, _unbounded(), config)
+        np.testing.assert_allclose(result.u, _pinv_cascade(levels), atol=1e-8)
+
+
+def test_bounds_are_never_violated(rng) -> None:
+    for solver in ("auto", "piqp"):
+        config = HqpConfig(damping=1e-3, solver=solver)
+        for _ in range(40):
+            lower = -rng.uniform(0.0, 0.5, NU)
+            upper = rng.uniform(0.0, 0.5, NU)
+            # a few joints outside their position range: they must move back (lower > 0)
+            outside = rng.random(NU) < 0.15
+            lower[outside], upper[outside] = 0.1, 0.3
+            levels = [HqpLevel(10.0 * A, 10.0 * b) for A, b in _levels(rng)]
+            result = solve_hqp(levels, Bounds(lower, upper), config)
+            assert np.all(result.u >= lower) and np.all(result.u <= upper)
+            assert result.failed_levels == ()
+
+
+def test_auto_and_piqp_give_the_same_solution(rng) -> None:
+    for _ in range(20):
+        bounds = Bounds(-rng.uniform(0.05, 0.5, NU), rng.uniform(0.05, 0.5, NU))
+        levels = _levels(rng)
+        a = solve_hqp(levels, bounds, HqpConfig(damping=1e-2, solver="auto"))
+        b = solve_hqp(levels, bounds, HqpConfig(damping=1e-2, solver="piqp", qp_eps_abs=1e-11))
+        np.testing.assert_allclose(a.u, b.u, atol=1e-6)
+
+
+def test_first_level_reaches_its_bounded_optimum_whatever_the_levels_below(rng) -> None:
+    config = HqpConfig(damping=1e-6, solver="piqp", qp_eps_abs=1e-11)
+    for _ in range(20):
+        bounds = Bounds(-rng.uniform(0.05, 0.3, NU), rng.uniform(0.05, 0.3, NU))
+        levels = _levels(rng)
+        alone = solve_hqp(levels[:1], bounds, config).u
+        stacked = solve_hqp(levels, bounds, config).u
+        A, b = levels[0]
+        cost_alone = np.linalg.norm(A @ alone - b)
+        assert np.linalg.norm(A @ stacked - b) <= cost_alone + 1e-6
+        np.testing.assert_allclose(A @ stacked, A @ alone, atol=1e-5)
+
+
+def test_damping_bounds_a_singular_level(rng) -> None:
+    A = np.zeros((2, NU))
+    A[0, 0] = 1.0
+    A[1, 0] = 1.0 + 1e-9  # two almost identical rows asking for different rates
+    level = HqpLevel(A, np.array([1.0, -1.0]))
+    result = solve_hqp([level], _unbounded(), HqpConfig(damping=1e-2))
+    assert np.all(np.isfinite(result.u)) and np.linalg.norm(result.u) < 10.0
+
+
+def test_shape_mismatch_is_reported() -> None:
+    from components.controller.errors import ControllerError
+
+    with pytest.raises(ControllerError, match="level 0"):
+        solve_hqp([HqpLevel(np.zeros((2, 3)), np.zeros(2))], _unbounded(), HqpConfig())
