@@ -26,9 +26,9 @@ import pupil_apriltags
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import components.vision as V  # noqa: E402
-from components.vision.rigid import rotation_angle_rad  # noqa: E402
-from tests.unit.vision import synthetic as S  # noqa: E402
+from components import vision
+from components.vision.rigid import rotation_angle_rad
+from tests.unit.vision import synthetic as syn
 
 TAG_SIZE_M = 0.06
 SPACING_M = 0.16
@@ -36,7 +36,7 @@ IDS = (3, 7)
 Corners = dict[int, np.ndarray]  # tag id -> (4, 2) px, cv2.aruco order, OpenCV convention
 
 
-def make_sequence(seed: int, n_frames: int, cam: S.PinholeCamera) -> list[tuple]:
+def make_sequence(seed: int, n_frames: int, cam: syn.PinholeCamera) -> list[tuple]:
     """Frames (image uint8, T_cam_plate, true corners) of the plate moving smoothly at ~1 m."""
     rng = np.random.default_rng(seed)
     axis = rng.normal(size=3)
@@ -44,10 +44,10 @@ def make_sequence(seed: int, n_frames: int, cam: S.PinholeCamera) -> list[tuple]
     frames = []
     for k in range(n_frames):
         s = k / max(1, n_frames - 1)
-        T = S.facing_camera(1.0 + 0.03 * np.sin(2 * np.pi * s), axis, tilt0 + 0.1 * s,
+        T = syn.facing_camera(1.0 + 0.03 * np.sin(2 * np.pi * s), axis, tilt0 + 0.1 * s,
                             (0.06 * np.cos(2 * np.pi * s) - 0.03, 0.04 * s - 0.02))
-        scene, truth = S.object_scene(cam, S.plate_tags(TAG_SIZE_M, SPACING_M, IDS), T, rng)
-        img = S.finish(S.render(cam, scene), rng, noise_sigma=2.0, blur_sigma_px=0.6)
+        scene, truth = syn.object_scene(cam, syn.plate_tags(TAG_SIZE_M, SPACING_M, IDS), T, rng)
+        img = syn.finish(syn.render(cam, scene), rng, noise_sigma=2.0, blur_sigma_px=0.6)
         frames.append((img, T, truth))
     return frames
 
@@ -81,8 +81,8 @@ def pupil_method() -> Callable[[np.ndarray], Corners]:
 
 
 def ours_method(tracking: bool) -> Callable[[np.ndarray], Corners]:
-    det = V.TagDetector(V.TagDetectorConfig(roi_tracking=tracking))
-    state: list[V.TrackingState | None] = [None]
+    det = vision.TagDetector(vision.TagDetectorConfig(roi_tracking=tracking))
+    state: list[vision.TrackingState | None] = [None]
 
     def run(img: np.ndarray) -> Corners:
         res = det.detect(img, state[0])
@@ -96,11 +96,11 @@ def ours_method(tracking: bool) -> Callable[[np.ndarray], Corners]:
     return run
 
 
-def pose_errors(corners: Corners, T_true: np.ndarray, camera: V.CameraModel,
-                tag_map: V.TagMap) -> tuple[float, float, float]:
+def pose_errors(corners: Corners, T_true: np.ndarray, camera: vision.CameraModel,
+                tag_map: vision.TagMap) -> tuple[float, float, float]:
     """(plate position mm, plate orientation deg, single-tag position mm); nan if missing."""
-    obs = [V.TagObservation(i, c) for i, c in corners.items() if i in IDS]
-    est = V.estimate_object_pose(obs, tag_map.tags_of("plate"), camera)
+    obs = [vision.TagObservation(i, c) for i, c in corners.items() if i in IDS]
+    est = vision.estimate_object_pose(obs, tag_map.tags_of("plate"), camera)
     if est is None:
         return (np.nan, np.nan, np.nan)
     E = est.T_cam_object
@@ -108,7 +108,8 @@ def pose_errors(corners: Corners, T_true: np.ndarray, camera: V.CameraModel,
     rot = float(np.degrees(rotation_angle_rad(E[:3, :3].T @ T_true[:3, :3])))
     single = np.nan
     if IDS[0] in corners:
-        tag = V.estimate_tag_pose(V.TagObservation(IDS[0], corners[IDS[0]]), TAG_SIZE_M, camera)
+        obs0 = vision.TagObservation(IDS[0], corners[IDS[0]])
+        tag = vision.estimate_tag_pose(obs0, TAG_SIZE_M, camera)
         T_tag = T_true @ tag_map.get(IDS[0]).T_object_tag
         single = float(np.linalg.norm(tag.T_cam_tag[:3, 3] - T_tag[:3, 3]) * 1e3)
     return pos, rot, single
@@ -123,10 +124,10 @@ def main() -> None:
     args = ap.parse_args()
     if args.threads >= 0:
         cv2.setNumThreads(args.threads)
-    cam = S.default_camera()
-    camera = V.CameraModel(cam.K)
-    tag_map = V.TagMap(tuple(V.TagPlacement(s.tag_id, "plate", s.size_m, s.T_object_tag)
-                             for s in S.plate_tags(TAG_SIZE_M, SPACING_M, IDS)))
+    cam = syn.default_camera()
+    camera = vision.CameraModel(cam.K)
+    tag_map = vision.TagMap(tuple(vision.TagPlacement(s.tag_id, "plate", s.size_m, s.T_object_tag)
+                             for s in syn.plate_tags(TAG_SIZE_M, SPACING_M, IDS)))
     methods: dict[str, Callable[[np.ndarray], Corners]] = {
         "aruco default": aruco_method(cv2.aruco.CORNER_REFINE_NONE, 0.0),
         "aruco SUBPIX (cornerSubPix)": aruco_method(cv2.aruco.CORNER_REFINE_SUBPIX, 0.0),
@@ -158,7 +159,7 @@ def main() -> None:
 
 
 def report(times: dict[str, list[float]], stats: dict[str, list[tuple[float, ...]]],
-           args: argparse.Namespace, cam: S.PinholeCamera) -> None:
+           args: argparse.Namespace, cam: syn.PinholeCamera) -> None:
     n_frames = args.runs * args.frames
     print(f"{cam.width_px}x{cam.height_px}, f = {cam.K[0, 0]:.1f} px, plate with two "
           f"{TAG_SIZE_M * 100:.0f} cm tags {SPACING_M * 100:.0f} cm apart at ~1 m, noise 2 grey "

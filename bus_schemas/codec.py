@@ -11,10 +11,20 @@ import re
 from typing import Any, Final
 
 import msgspec
+import numpy as np
 
 from bus_schemas.messages import MESSAGE_TYPES, Message
 
-ENCODER: Final = msgspec.msgpack.Encoder(order="deterministic")
+
+def _encode_numpy_scalar(obj: Any) -> Any:
+    # numpy scalars (np.float64 from array arithmetic) are not encodable as such; as Python
+    # scalars they encode exactly like the floats and ints they are.
+    if isinstance(obj, np.generic):
+        return obj.item()
+    raise NotImplementedError(f"cannot encode {type(obj).__name__} on the bus")
+
+
+ENCODER: Final = msgspec.msgpack.Encoder(order="deterministic", enc_hook=_encode_numpy_scalar)
 _DECODER: Final = msgspec.msgpack.Decoder(Message)
 _RAW: Final = msgspec.msgpack.Decoder()
 _FIELD_AT = re.compile(r"at `\$\.?([^`]*)`")

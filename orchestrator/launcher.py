@@ -117,24 +117,25 @@ class Launcher:
 
     def start(self) -> None:
         """Router, recorder, components; returns when every token is seen."""
+        self.start_infrastructure()
+        self.start_components()
+
+    @property
+    def recording(self) -> Path:
+        return self.plan.out_dir / "run.mcap"
+
+    def start_infrastructure(self) -> None:
+        """The router (this process's session) and the recorder."""
         self.bus = Bus(self.bus_config)
         self.bus.watch_alive(self._on_alive)
-        self.processes.spawn(
-            "recorder",
-            [
-                "-m",
-                "components.recorder",
-                "--run-id",
-                self.plan.run_id,
-                "--out",
-                str(self.plan.out_dir / "run.mcap"),
-                "--connect",
-                self.endpoint,
-                "--metadata",
-                json.dumps(dict(self.plan.metadata)),
-            ],
-        )
+        argv = ["-m", "components.recorder", "--run-id", self.plan.run_id,
+                "--out", str(self.recording), "--connect", self.endpoint,
+                "--metadata", json.dumps(dict(self.plan.metadata))]  # fmt: skip
+        self.processes.spawn("recorder", argv)
         self.wait_alive(["recorder"], timeout_s=30)
+
+    def start_components(self) -> None:
+        """Every process of the graph; returns when all their tokens are seen."""
         for name in self.plan.graph.names():
             self.processes.spawn(name, self._component_argv(name))
         self.wait_alive(self.plan.graph.names(), timeout_s=120)

@@ -14,7 +14,8 @@ fi
 
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 .venv/bin/python -m pip install -q --upgrade pip
-.venv/bin/python -m pip install -q -e '.[dev,bench]'
+# compat mode puts the checkout on sys.path, so packages added later import without a reinstall
+.venv/bin/python -m pip install -q -e '.[dev,bench]' --config-settings editable_mode=compat
 
 # sapien depends on opencv-python, which shares the cv2 module with the headless build we
 # chose: remove it and reinstall the headless build over it, so exactly one cv2 imports.

@@ -61,12 +61,16 @@ def hole_ring(
         outer0, outer1 = _square_hit(d0, cell_half_m), _square_hit(d1, cell_half_m)
         poly = [circum * d0, outer0]
         corner = np.sign(d0 + d1) * cell_half_m
-        between = np.cross(d0, corner) > 1e-12 and np.cross(corner, d1) > 1e-12
+        between = _cross(d0, corner) > 1e-12 and _cross(corner, d1) > 1e-12
         if between and np.all(np.abs(outer0) < cell_half_m + 1e-12):
             poly.append(corner)
         poly += [outer1, circum * d1]
         pieces.append(c + _dedupe(np.array(poly)))
     return pieces
+
+
+def _cross(a: npt.NDArray[np.float64], b: npt.NDArray[np.float64]) -> float:
+    return float(a[0] * b[1] - a[1] * b[0])
 
 
 def _dedupe(poly: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:

@@ -59,25 +59,29 @@ def build_part(scene: sapien.Scene, part: Part, assets: Path) -> sapien.Entity:
     pieces = decompose_plate(
         part.width_m, part.height_m, [(h.position_m, h.diameter_m) for h in part.holes]
     )
-    builder = scene.create_actor_builder()
-    material = _material(part.color_rgb)
     t = part.thickness_m
+    meshes = [prism(polygon, -t, 0.0) for polygon in pieces.prisms]
     for (cx, cy), (hx, hy) in pieces.boxes:
-        pose = sapien.Pose([cx, cy, -t / 2])
-        builder.add_box_collision(pose, [hx, hy, t / 2])
-        builder.add_box_visual(pose, [hx, hy, t / 2], material=material)
-    entity = _static(builder, part.name, to_sapien(part.pose.matrix()))
-    body = entity.find_component_by_type(sapien.physx.PhysxRigidStaticComponent)
-    render = entity.find_component_by_type(sapien.render.RenderBodyComponent)
+        corners = [(cx - hx, cy - hy), (cx + hx, cy - hy), (cx + hx, cy + hy), (cx - hx, cy + hy)]
+        meshes.append(prism(corners, -t, 0.0))
+    # Shapes cannot be attached to a body already in an entity: build the entity by hand.
+    body = sapien.physx.PhysxRigidStaticComponent()
+    render = sapien.render.RenderBodyComponent()
+    material = _material(part.color_rgb)
     physx_material = sapien.physx.get_default_material()
-    for polygon in pieces.prisms:
-        mesh = prism(polygon, -t, 0.0)
+    for mesh in meshes:
         shape = sapien.physx.PhysxCollisionShapeConvexMesh(
             mesh.vertices, np.ones(3, dtype=np.float32), physx_material
         )
         shape.set_collision_groups(list(groups.WORLD_GROUPS))
         body.attach(shape)
         render.attach(sapien.render.RenderShapeTriangleMesh(*mesh, material))
+    entity = sapien.Entity()
+    entity.name = part.name
+    entity.add_component(body)
+    entity.add_component(render)
+    entity.set_pose(to_sapien(part.pose.matrix()))
+    scene.add_entity(entity)
     _add_tags(scene, part, entity, assets)
     return entity
 

@@ -51,12 +51,15 @@ class HeldMeasurement:
         stamp_ns: Image time.
         T_target_frame: Measured relative pose, 16 floats, row-major 4x4.
         q_image: Measured configuration at the image time (nq floats).
+        correction: T_meas(img) · T_model(q_img)⁻¹, 16 floats row-major: the propagated
+            measurement at any later q is correction · T_model(q) (see `delay`).
     """
 
     task: str
     stamp_ns: int
     T_target_frame: tuple[float, ...]
     q_image: tuple[float, ...]
+    correction: tuple[float, ...]
 
 
 @dataclass(frozen=True)
@@ -119,6 +122,7 @@ class Command(NamedTuple):
         errors: Every task's error.
         status: ``ok``, ``qp_failed`` (a level kept the higher levels' solution) or
             ``invalid_input`` (non-finite input: zero command).
+        qp_solves: Levels that needed PIQP (a bound was active).
     """
 
     joint_velocities: FloatArray
@@ -127,3 +131,4 @@ class Command(NamedTuple):
     v: FloatArray
     errors: tuple[TaskError, ...]
     status: str
+    qp_solves: int = 0

@@ -60,15 +60,17 @@ def push_configuration(
 ) -> tuple[StampedConfiguration, ...]:
     """History with (stamp_ns, q) appended and entries older than `keep_ns` dropped.
 
-    The newest entry older than the horizon is kept, so that any time inside the horizon
-    lies between two entries.
+    Entries at or after `stamp_ns` are replaced (time went back: a new run or a replay). The
+    newest entry older than the horizon is kept, so that any time inside the horizon lies
+    between two entries.
     """
-    kept = [h for h in history if h.stamp_ns < stamp_ns]
+    if history and history[-1].stamp_ns >= stamp_ns:
+        history = tuple(h for h in history if h.stamp_ns < stamp_ns)
     cut = stamp_ns - keep_ns
     first = 0
-    while first + 1 < len(kept) and kept[first + 1].stamp_ns <= cut:
+    while first + 1 < len(history) and history[first + 1].stamp_ns <= cut:
         first += 1
-    return (*kept[first:], StampedConfiguration(stamp_ns, tuple(float(x) for x in q)))
+    return (*history[first:], StampedConfiguration(stamp_ns, tuple(q.tolist())))
 
 
 def configuration_at(

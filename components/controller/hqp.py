@@ -108,13 +108,14 @@ def solve_hqp(levels: Sequence[HqpLevel], bounds: Bounds, config: HqpConfig) -> 
         if level.A.shape[0] == 0 or (Z is not None and Z.shape[1] == 0):
             ranks.append(0)
             continue
-        step = _solve_level(level, u, Z, bounds, config)
+        step = _solve_level(level, u, Z, bounds, config, last=k == len(levels) - 1)
         u, Z = step.u, step.Z
         ranks.append(step.rank)
         qp_solves += step.used_qp
         if not step.ok:
             failed.append(k)
-    return HqpResult(np.clip(u, bounds.lower, bounds.upper), tuple(ranks), qp_solves, tuple(failed))
+    u = np.minimum(np.maximum(u, bounds.lower), bounds.upper)  # the QP's own tolerance
+    return HqpResult(u, tuple(ranks), qp_solves, tuple(failed))
 
 
 class _LevelStep(NamedTuple):
@@ -126,18 +127,31 @@ class _LevelStep(NamedTuple):
 
 
 def _solve_level(
-    level: HqpLevel, u: FloatArray, Z: FloatArray | None, bounds: Bounds, config: HqpConfig
+    level: HqpLevel,
+    u: FloatArray,
+    Z: FloatArray | None,
+    bounds: Bounds,
+    config: HqpConfig,
+    last: bool,
 ) -> _LevelStep:
     AZ = level.A if Z is None else level.A @ Z  # (m, r)
     r = AZ.shape[1]
     residual = level.b - level.A @ u
-    U, s, Vt = np.linalg.svd(AZ, full_matrices=True)
-    rank = int(np.count_nonzero(s > config.rank_tolerance))
-    z = _closed_form(U, s, Vt, residual, u if Z is None else Z.T @ u, rank, config.damping)
+    Zt_u = u if Z is None else Z.T @ u
+    if last and config.damping > 0.0:
+        # no level below: the null space is not needed, the damped normal equations suffice
+        rank, null = min(AZ.shape), np.zeros((r, 0))
+        mu2 = config.damping * config.damping
+        z = np.linalg.solve(AZ.T @ AZ + mu2 * np.eye(r), AZ.T @ residual - mu2 * Zt_u)
+    else:
+        U, s, Vt = np.linalg.svd(AZ, full_matrices=True)
+        rank = int(np.count_nonzero(s > config.rank_tolerance))
+        z = _closed_form(U, s, Vt, residual, Zt_u, rank, config.damping)
+        null = Vt[rank:].T  # (r, r − rank)
     candidate = u + (z if Z is None else Z @ z)
     tol = config.bound_tolerance
     inside = bool(
-        np.all(candidate >= bounds.lower - tol) and np.all(candidate <= bounds.upper + tol)
+        (candidate >= bounds.lower - tol).all() and (candidate <= bounds.upper + tol).all()
     )
     used_qp, ok = False, True
     if config.solver == "piqp" or not inside:
@@ -146,14 +160,8 @@ def _solve_level(
         ok = z_qp is not None
         z = z_qp if z_qp is not None else np.zeros(r)
         candidate = u + (z if Z is None else Z @ z)
-    null = Vt[rank:].T  # (r, r − rank)
-    return _LevelStep(
-        np.clip(candidate, bounds.lower, bounds.upper),
-        null if Z is None else Z @ null,
-        rank,
-        used_qp,
-        ok,
-    )
+        candidate = np.minimum(np.maximum(candidate, bounds.lower), bounds.upper)
+    return _LevelStep(candidate, null if Z is None else Z @ null, rank, used_qp, ok)
 
 
 def _closed_form(

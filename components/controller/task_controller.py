@@ -8,6 +8,7 @@ the `ControllerState` it takes and returns.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import replace
 
@@ -24,7 +25,7 @@ from components.controller.command import (
     TaskError,
 )
 from components.controller.control_space import ControlSpace
-from components.controller.delay import compensate_delay, configuration_at, push_configuration
+from components.controller.delay import configuration_at, push_configuration
 from components.controller.errors import InvalidControllerConfig, ShapeMismatch
 from components.controller.hqp import HqpLevel, solve_hqp
 from components.controller.limits import build_limit_tables, compute_command_bounds
@@ -61,6 +62,7 @@ class TaskController:
             raise InvalidControllerConfig(f"task names must be unique and non-empty: {names}")
         self.space = ControlSpace.from_robot(robot, self.config.drive)
         self._tables = build_limit_tables(robot, self.space, self.config.limits)
+        self._u_columns = np.array(self.space.v_index, dtype=np.intp)
         self._measured: dict[str, RelativePoseTask] = {
             t.name: t
             for level in self.levels
@@ -108,7 +110,7 @@ class TaskController:
         state = replace(state, history=history, measurements=held)
         measured = self._propagate(held, q, now_ns)
         reference = Reference(reference.q, reference.v, measured)
-        rows, terms = self._assemble(q, reference)
+        rows, terms = self.assemble_levels(q, reference)
         bounds = compute_command_bounds(self._tables, q, self.config.limits)
         result = solve_hqp(rows, bounds, self.config.hqp)
         v = self.space.to_velocity(result.u)
@@ -119,6 +121,7 @@ class TaskController:
             v=v,
             errors=self._errors(terms, measured),
             status="qp_failed" if result.failed_levels else "ok",
+            qp_solves=result.qp_solves,
         )
 
     def _check_shapes(self, q: FloatArray, reference: Reference) -> None:
@@ -148,8 +151,16 @@ class TaskController:
             if m.stamp_ns > now_ns or (previous is not None and m.stamp_ns <= previous.stamp_ns):
                 continue
             q_image = configuration_at(self.robot.model, history, m.stamp_ns)
+            if q_image is None:
+                continue
+            T_model_image = self._measured[m.task].compute_model_pose(self.robot, q_image)
+            correction = pin.SE3(T) * T_model_image.inverse()
             by_task[m.task] = HeldMeasurement(
-                m.task, int(m.stamp_ns), tuple(T.ravel().tolist()), tuple(q_image.tolist())
+                task=m.task,
+                stamp_ns=int(m.stamp_ns),
+                T_target_frame=tuple(T.ravel().tolist()),
+                q_image=tuple(q_image.tolist()),
+                correction=tuple(correction.homogeneous.ravel().tolist()),
             )
         return tuple(by_task[name] for name in sorted(by_task))
 
@@ -161,23 +172,31 @@ class TaskController:
         for h in held:
             if now_ns - h.stamp_ns > self.config.max_measurement_age_ns:
                 continue
-            task = self._measured[h.task]
-            T_image = pin.SE3(np.array(h.T_target_frame).reshape(4, 4))
-            T_model_image = task.compute_model_pose(self.robot, np.array(h.q_image))
-            T_model_now = task.compute_model_pose(self.robot, q)
-            out[h.task] = compensate_delay(T_image, T_model_image, T_model_now).homogeneous
+            correction = pin.SE3(np.array(h.correction).reshape(4, 4))
+            T_model_now = self._measured[h.task].compute_model_pose(self.robot, q)
+            # = compensate_delay(T_meas(img), T_model(q_img), T_model(q_now))
+            out[h.task] = (correction * T_model_now).homogeneous
         return out
 
-    def _assemble(
+    def assemble_levels(
         self, q: FloatArray, reference: Reference
     ) -> tuple[list[HqpLevel], list[tuple[int, Task, TaskTerms]]]:
+        """Every task's terms at q and the QP rows of each level (weighted, in u columns).
+
+        Args:
+            q: Current configuration, (nq,).
+            reference: Plan at now, with the (already propagated) measurements.
+
+        Returns:
+            One `HqpLevel` per level, and (level, task, terms) for each task.
+        """
         rows, all_terms = [], []
         for k, level in enumerate(self.levels):
             A_blocks, b_blocks = [], []
             for task in level:
                 terms = task.compute_terms(self.robot, q, reference)
                 w = task.row_weights
-                A_blocks.append(self.space.restrict(w[:, None] * terms.jacobian))
+                A_blocks.append(w[:, None] * terms.jacobian[:, self._u_columns])
                 b_blocks.append(w * terms.desired_rate)
                 all_terms.append((k, task, terms))
             rows.append(HqpLevel(np.vstack(A_blocks), np.concatenate(b_blocks)))
@@ -188,14 +207,14 @@ class TaskController:
     ) -> tuple[TaskError, ...]:
         out = []
         for k, task, t in terms:
-            e = t.error
+            e = t.error.tolist()
             out.append(
                 TaskError(
                     name=task.name,
                     level=k,
-                    error=tuple(e.tolist()),
-                    linear_norm=float(np.linalg.norm(e[list(task.linear_rows)])),
-                    angular_norm=float(np.linalg.norm(e[list(task.angular_rows)])),
+                    error=tuple(e),
+                    linear_norm=math.sqrt(sum(e[i] * e[i] for i in task.linear_rows)),
+                    angular_norm=math.sqrt(sum(e[i] * e[i] for i in task.angular_rows)),
                     source="measured" if task.name in measured else "model",
                 )
             )

@@ -7,7 +7,8 @@ Modes (each a set of active pairs with its own security margins):
 * ``arm``: self-collision pairs and everything against the world,
 * ``approach``: as ``arm`` but the bit may enter the part (bit x part pairs off), and the
   pairs with the part use no margin (the tool is meant to be close to it),
-* ``exact``: every pair, no margin (independent re-checks).
+* ``exact``: every pair, no margin (independent re-checks),
+* ``exact_insert``: as ``exact`` without the bit x part pairs (re-checks of approaches).
 """
 
 from __future__ import annotations
@@ -24,8 +25,8 @@ import pinocchio as pin
 from components.planner.errors import InvalidPlanningInput
 from components.planner.shapes import WORLD, Shape
 
-Mode = Literal["base", "arm", "approach", "exact"]
-MODES: tuple[Mode, ...] = ("base", "arm", "approach", "exact")
+Mode = Literal["base", "arm", "approach", "exact", "exact_insert"]
+MODES: tuple[Mode, ...] = ("base", "arm", "approach", "exact", "exact_insert")
 
 
 @dataclass(frozen=True)
@@ -61,17 +62,25 @@ def build_geometry(
             joint, frame, placement = 0, 0, pin.SE3(shape.matrix())
         else:
             if not model.existFrame(shape.parent_frame):
-                raise InvalidPlanningInput(f"shapes[{i}].parent_frame", f"no frame {shape.parent_frame!r}")
+                raise InvalidPlanningInput(
+                    f"shapes[{i}].parent_frame", f"no frame {shape.parent_frame!r}"
+                )
             frame = model.getFrameId(shape.parent_frame)
             joint = model.frames[frame].parentJoint
             placement = model.frames[frame].placement * pin.SE3(shape.matrix())
-        geom.addGeometryObject(pin.GeometryObject(shape.name, joint, frame, placement, _coal_shape(shape)))
+        geom.addGeometryObject(
+            pin.GeometryObject(shape.name, joint, frame, placement, _coal_shape(shape))
+        )
         groups[shape.name] = shape.group
     return geom, groups
 
 
 class CollisionChecker:
-    """Validity of configurations (joint limits aside) against self and world collisions."""
+    """Validity of configurations (joint limits aside) against self and world collisions.
+
+    `exact_only` self pairs (e.g. finger links, enclosed by the held tool) are checked only
+    in ``exact`` mode: planning modes skip them for speed.
+    """
 
     def __init__(
         self,
@@ -80,11 +89,13 @@ class CollisionChecker:
         groups: dict[str, str],
         self_pairs: Sequence[tuple[str, str]],
         config: CollisionConfig = CollisionConfig(),
+        exact_only: Sequence[tuple[str, str]] = (),
     ) -> None:
         self.model, self.data = model, model.createData()
         self.geom = pin.GeometryModel(geom)
         self.geom.removeAllCollisionPairs()
         self.groups, self.config = groups, config
+        self._exact_only = {tuple(sorted(p)) for p in exact_only}
         names = [g.name for g in self.geom.geometryObjects]
         index = {n: i for i, n in enumerate(names)}
         world = [n for n in names if self._is_world(n)]
@@ -113,10 +124,16 @@ class CollisionChecker:
             ga, gb = self.groups[a], self.groups[b]
             touches_part = part in (ga, gb)
             active = not (mode == "base" and kind == "self")
-            if mode == "approach" and touches_part and "bit" in (ga, gb):
+            if (
+                not mode.startswith("exact")
+                and kind == "self"
+                and tuple(sorted((a, b))) in self._exact_only
+            ):
+                active = False
+            if mode in ("approach", "exact_insert") and touches_part and "bit" in (ga, gb):
                 active = False
             margin = self.config.self_margin_m if kind == "self" else self.config.world_margin_m
-            if mode == "exact" or (mode == "approach" and touches_part):
+            if mode.startswith("exact") or (mode == "approach" and touches_part):
                 margin = 0.0
             gdata.collisionRequests[k].security_margin = margin
             if not active:
@@ -126,9 +143,13 @@ class CollisionChecker:
     def is_valid(self, q: npt.NDArray[np.float64], mode: Mode = "arm") -> bool:
         """True when no active pair of `mode` is in collision (within its margin) at `q`."""
         self.checks += 1
-        return not pin.computeCollisions(self.model, self.data, self.geom, self._data[mode], q, True)
+        return not pin.computeCollisions(
+            self.model, self.data, self.geom, self._data[mode], q, True
+        )
 
-    def colliding_pairs(self, q: npt.NDArray[np.float64], mode: Mode = "exact") -> list[tuple[str, str]]:
+    def colliding_pairs(
+        self, q: npt.NDArray[np.float64], mode: Mode = "exact"
+    ) -> list[tuple[str, str]]:
         """Every active pair of `mode` in collision at `q` (diagnostics, tests)."""
         gdata = self._data[mode]
         pin.computeCollisions(self.model, self.data, self.geom, gdata, q, False)

@@ -210,8 +210,14 @@ class _Builder:
                 State(f"pre-placement {grasp} on {s} | {na}", b, "pre_placement", grasp, s)
             )
             for kind, src, dst in (
-                (ka, na, pre), ("approach", pre, gp), ("lift", gp, pp), (kb, pp, nb),
-                (kb, nb, pp), ("place", pp, gp), ("retreat", gp, pre), (ka, pre, na),
+                (ka, na, pre),
+                ("approach", pre, gp),
+                ("lift", gp, pp),
+                (kb, pp, nb),
+                (kb, nb, pp),
+                ("place", pp, gp),
+                ("retreat", gp, pre),
+                (ka, pre, na),
             ):
                 self.add_edge(kind, src, dst, grasp, s)  # type: ignore[arg-type]
 

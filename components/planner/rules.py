@@ -37,7 +37,9 @@ class AllowGrasps:
     def allows(self, grasps: GraspSet, spec: GraphSpec) -> bool:
         del spec
         return all(
-            any(fnmatchcase(g.gripper, gp) and fnmatchcase(g.handle, hp) for gp, hp in self.patterns)
+            any(
+                fnmatchcase(g.gripper, gp) and fnmatchcase(g.handle, hp) for gp, hp in self.patterns
+            )
             for g in grasps
         )
 

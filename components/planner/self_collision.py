@@ -3,7 +3,8 @@
 Pairs are disabled when (a) both shapes move with the same joint, (b) their joints are
 adjacent in the kinematic tree, (c) they touch (within the margin) at a reference posture
 (neutral, folded): such pairs are in contact by construction and can never be separated
-in a meaningful way, or (d) they touch in at least `always_ratio` of random samples.
+in a meaningful way, or (d) they touch in at least `always_ratio` of random samples
+(`neighbour_ratio` for shapes two joints apart, like the wrist's).
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ def derive_self_collision_pairs(
     seed: int = 0,
     margin_m: float = 0.0,
     always_ratio: float = 0.95,
+    neighbour_ratio: float = 0.05,
 ) -> tuple[Pair, ...]:
     """Pairs of geometry names to check for self-collision.
 
@@ -52,6 +54,8 @@ def derive_self_collision_pairs(
         seed: Seed of those samples.
         margin_m: Security margin of the contact tests, in metres.
         always_ratio: Fraction of samples in collision above which a pair is disabled.
+        neighbour_ratio: The same for pairs two joints apart (conservative wrist shapes
+            that touch over a large part of the joint range).
 
     Returns:
         Sorted name pairs (each sorted), deterministic for given inputs.
@@ -76,6 +80,13 @@ def derive_self_collision_pairs(
             q[bounded] = rng.uniform(lo[bounded], hi[bounded])
             counts += _colliding(model, candidates, q, margin_m)
         keep &= counts < always_ratio * samples
+        for k, cp in enumerate(candidates.collisionPairs):
+            ja, jb = objs[cp.first].parentJoint, objs[cp.second].parentJoint
+            two_apart = (
+                model.parents[model.parents[ja]] == jb or model.parents[model.parents[jb]] == ja
+            )
+            if two_apart and counts[k] >= neighbour_ratio * samples:
+                keep[k] = False
     pairs = []
     for k, cp in enumerate(candidates.collisionPairs):
         if keep[k]:
@@ -102,8 +113,12 @@ def _write_tiago_cache() -> None:
 
     robot = build_robot_model(tiago_spec())
     pairs = derive_self_collision_pairs(
-        robot.model, robot.collision_model, [robot.neutral()],
-        samples=_CACHE_SAMPLES, seed=_CACHE_SEED, margin_m=_CACHE_MARGIN_M,
+        robot.model,
+        robot.collision_model,
+        [robot.neutral()],
+        samples=_CACHE_SAMPLES,
+        seed=_CACHE_SEED,
+        margin_m=_CACHE_MARGIN_M,
     )
     meta = {"samples": _CACHE_SAMPLES, "seed": _CACHE_SEED, "margin_m": _CACHE_MARGIN_M}
     head = json.dumps(meta)[:-1]

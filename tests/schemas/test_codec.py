@@ -110,7 +110,7 @@ def test_random_and_truncated_bytes_raise_schema_error(seed: int) -> None:
 
 def test_expected_type_is_enforced() -> None:
     payload = bs.encode(SAMPLES["runtime.Event/1"]())
-    with pytest.raises(bs.SchemaError, match="expected control.JointState/1"):
+    with pytest.raises(bs.SchemaError, match=r"expected control\.JointState/1"):
         bs.decode(payload, key="k", expected=bs.JointState)
 
 
@@ -122,3 +122,17 @@ def test_topics_map_to_known_types() -> None:
     key = bs.key_of("mm", "r42", "sim/joint_state")
     assert key == "mm/r42/sim/joint_state"
     assert bs.topic_of("mm", "r42", key) == "sim/joint_state"
+
+
+def test_numpy_scalars_encode_as_the_python_scalars_they_are() -> None:
+    import numpy as np
+
+    h = bs.Header(stamp_ns=1, seq=0, source="s")
+    with_numpy = bs.JointState(
+        header=h,
+        names=("a",),
+        positions_rad=(np.float64(0.5),),
+        velocities_rad_s=(np.float32(0.25),),
+    )
+    plain = bs.JointState(header=h, names=("a",), positions_rad=(0.5,), velocities_rad_s=(0.25,))
+    assert bs.encode(with_numpy) == bs.encode(plain)

@@ -87,7 +87,10 @@ def grasp_constraint(
 ) -> RelativePoseConstraint:
     """Gripper frame on the handle frame: 6-D, or 5-D with free rotation about z if symmetric."""
     return RelativePoseConstraint(
-        name, handle_frame, gripper_frame, _matrix_tuple(np.eye(4)),
+        name,
+        handle_frame,
+        gripper_frame,
+        _matrix_tuple(np.eye(4)),
         rotation="axis" if symmetric else "full",
     )
 
@@ -104,7 +107,10 @@ def pregrasp_constraint(
     T = np.eye(4)
     T[:3, 3] = -distance_m * np.asarray(approach_axis, dtype=np.float64)
     return RelativePoseConstraint(
-        name, handle_frame, gripper_frame, _matrix_tuple(T),
+        name,
+        handle_frame,
+        gripper_frame,
+        _matrix_tuple(T),
         rotation="axis" if symmetric else "full",
     )
 

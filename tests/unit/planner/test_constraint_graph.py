@@ -7,7 +7,7 @@ import pytest
 from components.planner.constraint_graph import Grasp, build_constraint_graph
 from components.planner.errors import InvalidPlanningInput, PlannerError
 from components.planner.graph_dot import graph_to_dot
-from components.planner.graph_spec import Gripper, GraphSpec, Handle, ObjectSpec
+from components.planner.graph_spec import GraphSpec, Gripper, Handle, ObjectSpec
 from components.planner.rules import AllowGrasps
 
 
@@ -40,8 +40,18 @@ def test_one_gripper_one_handle_edges_have_kinds() -> None:
     graph = build_constraint_graph(_box_spec())
     kinds = sorted(e.kind for e in graph.edges)
     assert kinds == sorted(
-        ["transit", "transfer", "transit", "approach", "lift", "transfer"]
-        + ["transfer", "place", "retreat", "transit"]
+        [
+            "transit",
+            "transfer",
+            "transit",
+            "approach",
+            "lift",
+            "transfer",
+            "transfer",
+            "place",
+            "retreat",
+            "transit",
+        ]
     )
     approach = next(e for e in graph.edges if e.kind == "approach")
     assert graph.states[approach.source].waypoint == "pregrasp"
@@ -61,7 +71,9 @@ def test_route_free_to_grasp_goes_through_every_waypoint() -> None:
 def test_deburring_graph_has_virtual_grasps_per_hole() -> None:
     graph = build_constraint_graph(_deburring_spec(4))
     assert len(graph.states) == 1 + 4 + 4  # free, 4 grasps, 4 pre-grasps
-    assert not any(s.waypoint in ("grasp_placement", "pre_placement") for s in graph.states.values())
+    assert not any(
+        s.waypoint in ("grasp_placement", "pre_placement") for s in graph.states.values()
+    )
     assert sum(e.kind == "approach" for e in graph.edges) == 4
     assert sum(e.kind == "retreat" for e in graph.edges) == 4
     # no loop edge in a grasp of the fixed part: the tool must not wander in the hole
@@ -78,7 +90,9 @@ def test_deburring_route_between_holes() -> None:
 
 def test_allow_rule_removes_states() -> None:
     spec = _deburring_spec(3)
-    spec = GraphSpec(spec.grippers, spec.handles, spec.objects, rules=(AllowGrasps((("*", "hole_1"),)),))
+    spec = GraphSpec(
+        spec.grippers, spec.handles, spec.objects, rules=(AllowGrasps((("*", "hole_1"),)),)
+    )
     graph = build_constraint_graph(spec)
     assert [s.name for s in graph.states.values() if s.waypoint is None] == [
         "free",

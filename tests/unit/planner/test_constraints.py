@@ -29,13 +29,21 @@ def model() -> pin.Model:
     m.addFrame(pin.Frame("hole", 0, 0, T_world_hole, pin.FrameType.OP_FRAME))
     # a "moving surface" on the torso to exercise both Jacobians of a relative pose
     torso = m.getFrameId("torso_lift_link")
-    m.addFrame(pin.Frame("shelf", m.frames[torso].parentJoint, torso, pin.SE3.Random(), pin.FrameType.OP_FRAME))
+    m.addFrame(
+        pin.Frame(
+            "shelf", m.frames[torso].parentJoint, torso, pin.SE3.Random(), pin.FrameType.OP_FRAME
+        )
+    )
     return m
 
 
 def _random_q(m: pin.Model, rng: np.random.Generator) -> np.ndarray:
-    lo = np.where(np.isfinite(m.lowerPositionLimit) & (m.lowerPositionLimit > -1e3), m.lowerPositionLimit, -1)
-    hi = np.where(np.isfinite(m.upperPositionLimit) & (m.upperPositionLimit < 1e3), m.upperPositionLimit, 1)
+    lo = np.where(
+        np.isfinite(m.lowerPositionLimit) & (m.lowerPositionLimit > -1e3), m.lowerPositionLimit, -1
+    )
+    hi = np.where(
+        np.isfinite(m.upperPositionLimit) & (m.upperPositionLimit < 1e3), m.upperPositionLimit, 1
+    )
     q = pin.randomConfiguration(m, lo, hi)
     yaw = rng.uniform(-np.pi, np.pi)
     q[:4] = (rng.uniform(-1, 1), rng.uniform(-1, 1), np.cos(yaw), np.sin(yaw))
@@ -51,7 +59,9 @@ def _constraints(m: pin.Model) -> list:
         grasp_constraint("grasp5", hole, tip, symmetric=True),
         pregrasp_constraint("pre", hole, tip, True, (0, 0, 1), 0.1),
         placement_constraint("place", shelf, tip, 0.02),
-        RelativePoseConstraint("partial", shelf, tip, T_TIP, (True, False, True), "full", (False, True, True)),
+        RelativePoseConstraint(
+            "partial", shelf, tip, T_TIP, (True, False, True), "full", (False, True, True)
+        ),
         LookAtConstraint("look", cam, hole, (0.05, 0.02, 0.0)),
         LookAtConstraint("look_moving", cam, shelf, (0.3, 0.0, 0.1)),
     ]
@@ -64,13 +74,16 @@ def test_jacobian_matches_finite_differences(model: pin.Model, index: int) -> No
     cs = ConstraintSet(model, (constraint,))
     for _ in range(5):
         q = _random_q(model, rng)
-        e0, J = cs.compute(q)
+        _e0, J = cs.compute(q)
         h = 1e-7
         J_fd = np.zeros_like(J)
         for k in range(model.nv):
             dv = np.zeros(model.nv)
             dv[k] = h
-            J_fd[:, k] = (cs.compute(pin.integrate(model, q, dv)).error - cs.compute(pin.integrate(model, q, -dv)).error) / (2 * h)
+            J_fd[:, k] = (
+                cs.compute(pin.integrate(model, q, dv)).error
+                - cs.compute(pin.integrate(model, q, -dv)).error
+            ) / (2 * h)
         assert np.max(np.abs(J - J_fd)) < 1e-5 * max(1.0, np.max(np.abs(J)))
 
 
@@ -99,8 +112,12 @@ def test_projection_reaches_pregrasp_and_look_at(model: pin.Model) -> None:
 
 def test_projection_respects_joint_limits_when_unreachable(model: pin.Model) -> None:
     far = pin.Model(model)
-    far.addFrame(pin.Frame("far", 0, 0, pin.SE3(np.eye(3), np.array([5.0, 0, 1.0])), pin.FrameType.OP_FRAME))
-    cs = ConstraintSet(far, (grasp_constraint("g", far.getFrameId("far"), far.getFrameId("tip"), True),))
+    far.addFrame(
+        pin.Frame("far", 0, 0, pin.SE3(np.eye(3), np.array([5.0, 0, 1.0])), pin.FrameType.OP_FRAME)
+    )
+    cs = ConstraintSet(
+        far, (grasp_constraint("g", far.getFrameId("far"), far.getFrameId("tip"), True),)
+    )
     bounds = JointBounds.from_model(far)
     active = np.arange(3, far.nv)  # base locked
     result = project(cs, pin.neutral(far), active, bounds)

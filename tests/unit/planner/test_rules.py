@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from components.planner.constraint_graph import Grasp
-from components.planner.graph_spec import Gripper, GraphSpec, Handle, ObjectSpec
+from components.planner.graph_spec import GraphSpec, Gripper, Handle, ObjectSpec
 from components.planner.rules import AllowGrasps, ForbidGrasps, MaxGrasps, OneHandlePerObject
 
 SPEC = GraphSpec(

@@ -5,16 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import components.vision as V
+from components import vision
 
 
 def _placement(tag_id: int = 1, obj: str = "part", size: float = 0.05,
-               T: np.ndarray | None = None) -> V.TagPlacement:
-    return V.TagPlacement(tag_id, obj, size, np.eye(4) if T is None else T)
+               T: np.ndarray | None = None) -> vision.TagPlacement:
+    return vision.TagPlacement(tag_id, obj, size, np.eye(4) if T is None else T)
 
 
 def test_lookup_by_id_and_by_object() -> None:
-    tm = V.TagMap((_placement(1, "part"), _placement(2, "drill"), _placement(5, "part")))
+    tm = vision.TagMap((_placement(1, "part"), _placement(2, "drill"), _placement(5, "part")))
     assert tm.object_names == ("part", "drill")
     assert [p.tag_id for p in tm.tags_of("part")] == [1, 5]
     assert tm.get(2).object_name == "drill"
@@ -23,44 +23,44 @@ def test_lookup_by_id_and_by_object() -> None:
 
 
 def test_unknown_object_raises_with_available_names() -> None:
-    tm = V.TagMap((_placement(1, "part"),))
-    with pytest.raises(V.UnknownObject, match="'box'.*part"):
+    tm = vision.TagMap((_placement(1, "part"),))
+    with pytest.raises(vision.UnknownObject, match=r"'box'.*part"):
         tm.tags_of("box")
 
 
 def test_duplicate_id_names_the_tag_and_both_objects() -> None:
-    with pytest.raises(V.InvalidTagMap, match=r"tag 4: .*'part'.*'drill'"):
-        V.TagMap((_placement(4, "part"), _placement(4, "drill")))
+    with pytest.raises(vision.InvalidTagMap, match=r"tag 4: .*'part'.*'drill'"):
+        vision.TagMap((_placement(4, "part"), _placement(4, "drill")))
 
 
 @pytest.mark.parametrize("size", [0.0, -0.05, float("nan")])
 def test_non_positive_size_is_rejected(size: float) -> None:
-    with pytest.raises(V.InvalidTagMap, match="tag 9: size_m"):
+    with pytest.raises(vision.InvalidTagMap, match="tag 9: size_m"):
         _placement(9, size=size)
 
 
 def test_non_rigid_transform_is_rejected() -> None:
     T = np.eye(4)
     T[0, 0] = 2.0
-    with pytest.raises(V.InvalidTagMap, match="tag 3: .*rigid"):
+    with pytest.raises(vision.InvalidTagMap, match=r"tag 3: .*rigid"):
         _placement(3, T=T)
     mirror = np.diag([1.0, 1.0, -1.0, 1.0])
-    with pytest.raises(V.InvalidTagMap, match="tag 3"):
+    with pytest.raises(vision.InvalidTagMap, match="tag 3"):
         _placement(3, T=mirror)
 
 
 def test_id_out_of_family_range_is_rejected() -> None:
-    with pytest.raises(V.InvalidTagMap, match="tag 587"):
+    with pytest.raises(vision.InvalidTagMap, match="tag 587"):
         _placement(587)
 
 
 def test_errors_share_the_package_root() -> None:
-    assert issubclass(V.InvalidTagMap, V.VisionError)
-    assert issubclass(V.UnknownObject, V.VisionError)
+    assert issubclass(vision.InvalidTagMap, vision.VisionError)
+    assert issubclass(vision.UnknownObject, vision.VisionError)
 
 
 def test_corner_order_is_aruco_order_in_the_tag_frame() -> None:
-    c = V.compute_tag_corners(0.1)
+    c = vision.compute_tag_corners(0.1)
     np.testing.assert_array_equal(
         c, [[-0.05, 0.05, 0], [0.05, 0.05, 0], [0.05, -0.05, 0], [-0.05, -0.05, 0]])
 

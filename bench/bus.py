@@ -1,0 +1,154 @@
+"""Bus benchmarks (`make bench`): barrier tick round trip, codec time, recorder throughput.
+
+Prints medians over several runs. Goals (issue 2): tick round trip ≤ 150 µs, joint-state
+encode+decode ≤ 5 µs, recorder ≥ 100,000 small messages/s and ≥ 300 MB/s of images with zero
+drops.
+"""
+
+from __future__ import annotations
+
+import argparse
+import secrets
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import timeit
+from pathlib import Path
+
+import numpy as np
+
+import bus_schemas as bs
+from components.recorder.reader import McapLog
+from components.runtime.bus import Bus, BusConfig
+from orchestrator.graph import DEMO_GRAPH, load_graph
+from orchestrator.launcher import Launcher, RunPlan, free_port
+
+
+def tiago_joint_state() -> bs.JointState:
+    names = (
+        "torso_lift_joint",
+        *(f"arm_{i}_joint" for i in range(1, 8)),
+        "head_1_joint",
+        "head_2_joint",
+    )
+    return bs.JointState(
+        header=bs.Header(stamp_ns=123_456_789, seq=42, source="sim"),
+        names=names,
+        positions_rad=tuple(np.linspace(-1, 1, 10).tolist()),
+        velocities_rad_s=(0.0,) * 10,
+        base_odometry=bs.Pose2D(x_m=1.0, y_m=2.0, yaw_rad=0.5),
+    )
+
+
+def bench_codec(runs: int) -> float:
+    msg = tiago_joint_state()
+    per_run = []
+    for _ in range(runs):
+        n = 50_000
+        per_run.append(timeit.timeit(lambda: bs.decode(bs.encode(msg)), number=n) / n)
+    return statistics.median(per_run)
+
+
+def bench_tick_round_trip(runs: int, ticks: int) -> float:
+    """Median over runs of (wall time of the run) / ticks, sim <-> controller, 10 joints."""
+    per_tick = []
+    for _ in range(runs):
+        with tempfile.TemporaryDirectory() as tmp:
+            plan = RunPlan(
+                graph=load_graph(DEMO_GRAPH),
+                run_id=f"b{secrets.token_hex(3)}",
+                out_dir=Path(tmp),
+                until_ns=ticks * 5_000_000,
+                config_overrides={"sim": {"joints": 10}},
+            )
+            with Launcher(plan) as launcher:
+                launcher.wait_exit(["sim", "controller"], timeout_s=600)
+            stamps = [
+                m.log_time_ns
+                for m in McapLog(launcher.recording).iter_messages(["sim/joint_state"])
+            ]
+        per_tick.append((stamps[-1] - stamps[0]) / (len(stamps) - 1) * 1e-9)
+    return statistics.median(per_tick)
+
+
+def bench_recorder(n: int, payload: bytes, topic: str) -> tuple[float, int]:
+    """Publish n payloads to a real recorder process; (messages/s until closed, recorded)."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    run_id = f"b{secrets.token_hex(3)}"
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "run.mcap"
+        router = Bus(BusConfig(run_id=run_id, mode="router", listen=(endpoint,)))
+        seen = []
+        router.watch_alive(lambda c, alive: seen.append((c, alive)))
+        rec = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "components.recorder",
+                "--run-id",
+                run_id,
+                "--out",
+                str(out),
+                "--connect",
+                endpoint,
+            ],
+            stderr=subprocess.DEVNULL,
+        )
+        while ("recorder", True) not in seen:
+            time.sleep(0.01)
+        publish = router.publisher(topic)
+        started = time.perf_counter()
+        for _ in range(n):
+            publish(payload)
+        rec.terminate()
+        rec.wait()
+        elapsed = time.perf_counter() - started
+        router.close()
+        recorded = sum(1 for _ in McapLog(out).iter_messages())
+    return n / elapsed, recorded
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--runs", type=int, default=5)
+    p.add_argument("--ticks", type=int, default=4000)
+    args = p.parse_args()
+    print(
+        f"joint-state encode+decode (10 joints): {bench_codec(args.runs) * 1e6:.2f} µs median "
+        "(goal ≤ 5)"
+    )
+    rtt = bench_tick_round_trip(args.runs, args.ticks)
+    print(
+        f"barrier tick round trip sim->controller->sim: {rtt * 1e6:.0f} µs median of {args.runs} "
+        f"runs of {args.ticks} ticks (goal ≤ 150)"
+    )
+    small = bs.encode(tiago_joint_state())
+    rates = [bench_recorder(100_000, small, "sim/joint_state") for _ in range(args.runs)]
+    print(
+        f"recorder, {len(small)} B messages: {statistics.median(r for r, _ in rates):,.0f} msg/s "
+        f"median; recorded {[c for _, c in rates]} of 100000 (goal ≥ 100,000/s, zero drops)"
+    )
+    rng = np.random.default_rng(0)
+    image = bs.CameraImage(
+        header=bs.Header(stamp_ns=0, seq=0, source="sim"),
+        camera="head",
+        frame="xtion_rgb_optical_frame",
+        encoding="rgb8",
+        width_px=640,
+        height_px=480,
+        intrinsics=bs.CameraIntrinsics(fx_px=500.0, fy_px=500.0, cx_px=319.5, cy_px=239.5),
+        pixels=bs.from_numpy(rng.integers(0, 256, (480, 640, 3), dtype=np.uint8)),
+    )
+    big = bs.encode(image)
+    rates = [bench_recorder(1000, big, "sim/image") for _ in range(args.runs)]
+    mbps = statistics.median(r for r, _ in rates) * len(big) / 1e6
+    print(
+        f"recorder, 640x480 rgb images ({len(big) / 1e6:.2f} MB): {mbps:,.0f} MB/s median; "
+        f"recorded {[c for _, c in rates]} of 1000 (goal ≥ 300 MB/s, zero drops)"
+    )
+
+
+if __name__ == "__main__":
+    main()

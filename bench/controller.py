@@ -1,0 +1,141 @@
+"""Controller tick benchmark: Tiago, three levels (base trajectory, measured drill tip in a
+hole, posture), kinematics and matrix building included.
+
+Prints median and p99 tick times over N ticks x R runs for
+  * the HQP with PIQP only where a bound is active (``auto``, the default),
+  * the HQP with PIQP on every level (``piqp``),
+  * a plain numpy pseudo-inverse null-space cascade of the same levels (no bounds),
+and the ratios. Goal (issue): median <= 150 us, p99 <= 500 us.
+
+    python bench/controller.py [--ticks 2000] [--runs 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+# small matrices: BLAS threads only add hand-over latency (set before numpy loads BLAS)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import statistics
+import time
+
+import numpy as np
+import pinocchio as pin
+
+from components.controller import (
+    ControllerConfig,
+    HqpConfig,
+    Measurement,
+    PartFrames,
+    Reference,
+    TaskController,
+    build_controller,
+)
+from components.robot_model import ExtraFrame, RobotModel, build_robot_model, tiago_spec
+
+DT_NS = 2_000_000  # 500 Hz
+FOLDED = np.array([0.15, 0.2, -1.34, -0.2, 1.94, -1.57, 1.1, 0.0, 0.0, -0.3])  # inside the limits
+VISION_PERIOD, VISION_LATENCY = 15, 25  # ticks: 33 Hz camera, 50 ms late
+
+
+def _robot() -> RobotModel:
+    T = np.eye(4)
+    T[0, 3] = 0.15
+    tip = ExtraFrame("drill_tip", "arm_tool_link", tuple(tuple(r) for r in T))
+    return build_robot_model(tiago_spec(extra_frames=(tip,)))
+
+
+def _plan(robot: RobotModel, t_s: float) -> Reference:
+    """A smooth, consistent plan: base on an arc (constant twist), arm joints sweeping."""
+    v = np.zeros(robot.model.nv)
+    v[0], v[2] = 0.05, 0.05
+    q = pin.integrate(robot.model, robot.compose_q([0.0, 0.0, 0.0], FOLDED), v * t_s)
+    phase = np.arange(8)
+    scale = 0.1 * np.r_[0.1, np.ones(7)]
+    v[3:11] = scale * np.cos(phase + t_s)
+    q[4:12] += scale * (np.sin(phase + t_s) - np.sin(phase))
+    return Reference(q, v)
+
+
+def _run(controller: TaskController, ticks: int, pinv: bool) -> list[float]:
+    robot = controller.robot
+    task = controller.levels[1][0]
+    L = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, 0.05), np.array([0.04, -0.03, 0.0]))
+    q = pin.integrate(robot.model, _plan(robot, 0.0).q, np.full(robot.model.nv, 0.01))
+    state, times, qs = controller.initial_state(), [], []
+    for k in range(ticks):
+        now_ns = k * DT_NS
+        reference = _plan(robot, now_ns * 1e-9)
+        qs.append(q)
+        measurements = ()
+        if k % VISION_PERIOD == 0 and k >= VISION_LATENCY:
+            q_img = qs[k - VISION_LATENCY]
+            T_seen = (L * task.compute_model_pose(robot, q_img)).homogeneous
+            measurements = (Measurement(task.name, T_seen, (k - VISION_LATENCY) * DT_NS),)
+        start = time.perf_counter_ns()
+        if pinv:
+            v = _pinv_tick(controller, q, reference)
+        else:
+            state, command = controller.compute_command(state, q, reference, measurements, now_ns)
+            v = command.v
+        times.append((time.perf_counter_ns() - start) * 1e-3)
+        q = pin.integrate(robot.model, q, v * DT_NS * 1e-9)
+    return times
+
+
+def _pinv_tick(controller: TaskController, q: np.ndarray, reference: Reference) -> np.ndarray:
+    """The same levels (model value for the measured task), numpy pinv null-space, no bounds."""
+    levels, _ = controller.assemble_levels(q, reference)
+    u = np.zeros(controller.space.nu)
+    P = np.eye(controller.space.nu)
+    for A, b in levels:
+        AP_pinv = np.linalg.pinv(A @ P, rcond=1e-6)
+        u = u + AP_pinv @ (b - A @ u)
+        P = P - AP_pinv @ (A @ P)
+    return controller.space.to_velocity(u)
+
+
+def _stats(samples: list[float]) -> tuple[float, float]:
+    ordered = sorted(samples)
+    return statistics.median(ordered), ordered[int(0.99 * (len(ordered) - 1))]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--ticks", type=int, default=2000)
+    parser.add_argument("--runs", type=int, default=5)
+    args = parser.parse_args()
+    robot = _robot()
+    hole = pin.SE3(pin.rpy.rpyToMatrix(0.0, np.pi / 2, 0.0), np.array([0.9, -0.3, 0.9]))
+    frames = PartFrames(
+        gripper_frame="drill_tip", T_world_handle=tuple(tuple(r) for r in hole.homogeneous)
+    )
+    levels = build_controller(robot, "approach", frames)
+    results = {}
+    for label, solver, pinv in (
+        ("hqp auto", "auto", False),
+        ("hqp piqp", "piqp", False),
+        ("pinv", "auto", True),
+    ):
+        config = ControllerConfig(hqp=HqpConfig(solver=solver))
+        controller = TaskController(robot, levels, config)
+        _run(controller, 200, pinv)  # warm-up
+        samples = [t for _ in range(args.runs) for t in _run(controller, args.ticks, pinv)]
+        results[label] = _stats(samples)
+        median, p99 = results[label]
+        print(
+            f"{label:9s}: median {median:7.1f} us   p99 {p99:7.1f} us"
+            f"   ({args.runs} runs x {args.ticks} ticks, nu = {controller.space.nu})"
+        )
+    for label in ("hqp auto", "hqp piqp"):
+        print(f"ratio {label} / pinv: median {results[label][0] / results['pinv'][0]:.2f}")
+    median, p99 = results["hqp auto"]
+    verdict = "met" if median <= 150.0 and p99 <= 500.0 else "NOT met"
+    print(f"goal (median <= 150 us, p99 <= 500 us) for hqp auto: {verdict}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,182 @@
+"""OMPL inside a leaf: RRT-Connect for the arm (base fixed), Reeds–Shepp for the base.
+
+Deterministic: `ompl.util.RNG.setSeed` is called before each planner is made (checked: the
+same seed gives the same path bit for bit, also within one process), the planners are
+single-threaded and stop on a count of validity checks, never on time.
+
+Tiago's base is a differential drive: it can follow any Reeds–Shepp path (bounded
+curvature, cusps are stops and reversals). A small turning radius lets the base nearly turn
+in place. The path is cut into its straight and circular pieces; each piece is one constant
+body twist (vy = 0) between two knots.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from components.planner.problem import PlanningProblem
+
+ou.setLogLevel(ou.LOG_NONE)  # also silences the "seed changed" notice of repeated setSeed
+
+
+class _Counter:
+    def __init__(self) -> None:
+        self.n = 0
+
+
+def segment_valid(
+    problem: PlanningProblem, q0: npt.NDArray[np.float64], q1: npt.NDArray[np.float64], mode: str
+) -> bool:
+    """Straight joint-space segment valid at the arm resolution (ends included)."""
+    delta = pin.difference(problem.model, q0, q1)
+    steps = max(1, int(np.ceil(np.max(np.abs(delta)) / problem.config.arm_resolution_rad)))
+    return all(
+        problem.checker.is_valid(pin.integrate(problem.model, q0, (k / steps) * delta), mode)  # type: ignore[arg-type]
+        for k in range(steps + 1)
+    )
+
+
+def _solve(ss: og.SimpleSetup, counter: _Counter, budget: int) -> bool:
+    status = ss.solve(ob.PlannerTerminationCondition(lambda: counter.n > budget))
+    if str(status) != "Exact solution":
+        return False
+    limit = counter.n + budget // 4
+    ss.simplifySolution(ob.PlannerTerminationCondition(lambda: counter.n > limit))
+    return True
+
+
+def plan_arm(
+    problem: PlanningProblem,
+    q_from: npt.NDArray[np.float64],
+    q_to: npt.NDArray[np.float64],
+    seed: int,
+) -> npt.NDArray[np.float64] | None:
+    """Collision-free arm path (base fixed) from `q_from` to `q_to`, as waypoints (n, nq).
+
+    The straight segment is tried first; otherwise RRT-Connect in the space of the
+    actuated joints, then OMPL's simplifier. None when the effort bound is reached.
+    """
+    if segment_valid(problem, q_from, q_to, "arm"):
+        return np.array([q_from, q_to])
+    idx = problem.arm_q
+    lo, hi = problem.model.lowerPositionLimit[idx], problem.model.upperPositionLimit[idx]
+    space = ob.RealVectorStateSpace(len(idx))
+    bounds = ob.RealVectorBounds(len(idx))
+    for i, (a, b) in enumerate(zip(lo, hi, strict=True)):
+        bounds.setLow(i, float(a))
+        bounds.setHigh(i, float(b))
+    space.setBounds(bounds)
+    space.setLongestValidSegmentFraction(
+        problem.config.arm_resolution_rad / space.getMaximumExtent()
+    )
+    counter, base_q = _Counter(), q_from.copy()
+
+    def valid(state: object) -> bool:
+        counter.n += 1
+        q = base_q.copy()
+        q[idx] = [state[i] for i in range(len(idx))]  # type: ignore[index]
+        return problem.checker.is_valid(q, "arm")
+
+    ou.RNG.setSeed(seed)
+    ss = og.SimpleSetup(space)
+    ss.setStateValidityChecker(valid)
+    start, goal = space.allocState(), space.allocState()
+    for i, k in enumerate(idx):
+        start[i], goal[i] = float(q_from[k]), float(q_to[k])
+    ss.setStartAndGoalStates(start, goal)
+    ss.setPlanner(og.RRTConnect(ss.getSpaceInformation()))
+    if not _solve(ss, counter, problem.config.max_motion_checks):
+        return None
+    path = ss.getSolutionPath()
+    out = np.repeat(q_from[None], path.getStateCount(), axis=0)
+    for n in range(path.getStateCount()):
+        out[n, idx] = [path.getState(n)[i] for i in range(len(idx))]
+    out[0], out[-1] = q_from, q_to
+    return out
+
+
+def _base_q(
+    problem: PlanningProblem, template: npt.NDArray[np.float64], x: float, y: float, yaw: float
+) -> npt.NDArray[np.float64]:
+    q = template.copy()
+    q[:4] = (x, y, np.cos(yaw), np.sin(yaw))
+    return q
+
+
+def plan_base(
+    problem: PlanningProblem,
+    q_from: npt.NDArray[np.float64],
+    q_to: npt.NDArray[np.float64],
+    seed: int,
+) -> npt.NDArray[np.float64] | None:
+    """Base motion (arm as in `q_from`) on Reeds–Shepp curves, as piece endpoints (n, nq)."""
+    cfg = problem.config
+    space = ob.ReedsSheppStateSpace(cfg.turning_radius_m)
+    xs = [q_from[0], q_to[0]]
+    ys = [q_from[1], q_to[1]]
+    bounds = ob.RealVectorBounds(2)
+    bounds.setLow(0, min(xs) - 1.5)
+    bounds.setHigh(0, max(xs) + 1.5)
+    bounds.setLow(1, min(ys) - 1.5)
+    bounds.setHigh(1, max(ys) + 1.5)
+    space.setBounds(bounds)
+    space.setLongestValidSegmentFraction(cfg.base_resolution_m / space.getMaximumExtent())
+    counter = _Counter()
+
+    def valid(state: object) -> bool:
+        counter.n += 1
+        q = _base_q(problem, q_from, state.getX(), state.getY(), state.getYaw())  # type: ignore[attr-defined]
+        return problem.checker.is_valid(q, "base")
+
+    ou.RNG.setSeed(seed)
+    ss = og.SimpleSetup(space)
+    ss.setStateValidityChecker(valid)
+    start, goal = space.allocState(), space.allocState()
+    for st, q in ((start, q_from), (goal, q_to)):
+        st.setX(float(q[0]))
+        st.setY(float(q[1]))
+        st.setYaw(float(np.arctan2(q[3], q[2])))
+    ss.setStartAndGoalStates(start, goal)
+    ss.setPlanner(og.RRTConnect(ss.getSpaceInformation()))
+    if not _solve(ss, counter, cfg.max_motion_checks):
+        return None
+    path = ss.getSolutionPath()
+    length = sum(
+        space.distance(path.getState(i), path.getState(i + 1))
+        for i in range(path.getStateCount() - 1)
+    )
+    path.interpolate(max(2, int(np.ceil(length / 0.01)) + 1))
+    dense = np.array(
+        [
+            _base_q(problem, q_from, s.getX(), s.getY(), s.getYaw())
+            for s in (path.getState(i) for i in range(path.getStateCount()))
+        ]
+    )
+    dense[0], dense[-1] = q_from, _base_q(problem, q_from, *_xyyaw(q_to))
+    return _pieces(problem, dense)
+
+
+def _xyyaw(q: npt.NDArray[np.float64]) -> tuple[float, float, float]:
+    return float(q[0]), float(q[1]), float(np.arctan2(q[3], q[2]))
+
+
+def _pieces(problem: PlanningProblem, dense: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """Endpoints of the straight / circular pieces of a densely sampled Reeds–Shepp path."""
+    rho = problem.config.turning_radius_m
+    keep, signature, turned = [0], None, 0.0
+    for k in range(len(dense) - 1):
+        vx, _, wz = pin.difference(problem.model, dense[k], dense[k + 1])[:3]
+        if abs(vx) < 1e-9 and abs(wz) < 1e-9:
+            continue
+        sig = (int(np.sign(vx)), int(np.round(wz * rho / max(abs(vx), 1e-9))))
+        if signature is not None and (sig != signature or turned > np.pi / 2):
+            keep.append(k)
+            turned = 0.0
+        signature, turned = sig, turned + abs(wz)
+    keep.append(len(dense) - 1)
+    return dense[sorted(set(keep))]

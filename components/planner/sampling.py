@@ -1,0 +1,127 @@
+"""Sampled, projected, collision-free pre-grasp configurations of a handle."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+from components.planner.approach import ApproachLine, compute_approach
+from components.planner.constraints import ConstraintSet, LookAtConstraint, pregrasp_constraint
+from components.planner.problem import HandleFrame, PlanningProblem
+from components.planner.projector import project
+
+# Stages a sample goes through; a failure reports the furthest stage reached.
+STAGES = ("out_of_reach", "not_visible", "in_collision", "approach_blocked")
+
+
+class PregraspSample(NamedTuple):
+    """A pre-grasp configuration and its approach line."""
+
+    q: npt.NDArray[np.float64]
+    approach: ApproachLine
+
+
+class SampleOutcome(NamedTuple):
+    """A sample, or None and the furthest stage that failed (one of `STAGES`)."""
+
+    sample: PregraspSample | None
+    failed_stage: str
+
+
+def tags_visible(problem: PlanningProblem, q: npt.NDArray[np.float64]) -> bool:
+    """All part tag corners in front of the camera and inside the image (with margin)."""
+    cs = ConstraintSet(problem.model, ())
+    cs.compute(q)
+    T_wc = cs.data.oMf[problem.camera.frame_id]
+    fx, fy, cx, cy = problem.camera.intrinsics
+    w, h = problem.camera.size_px
+    m = problem.config.fov_margin
+    for p in problem.tag_corners_world:
+        u = T_wc.actInv(p)
+        if u[2] <= 0.05:
+            return False
+        px, py = fx * u[0] / u[2] + cx, fy * u[1] / u[2] + cy
+        if abs(px - cx) > m * w / 2 or abs(py - cy) > m * h / 2:
+            return False
+    return True
+
+
+def _seed(
+    problem: PlanningProblem,
+    handle: HandleFrame,
+    q: npt.NDArray[np.float64],
+    rng: np.random.Generator,
+    free_base: bool,
+) -> npt.NDArray[np.float64]:
+    q = q.copy()
+    idx = problem.arm_q[:8]  # torso + arm (the head is solved by the look-at)
+    lo, hi = problem.model.lowerPositionLimit[idx], problem.model.upperPositionLimit[idx]
+    q[idx] = rng.uniform(lo, hi)
+    if free_base:
+        T = problem.model.frames[handle.frame_id].placement
+        axis = T.rotation[:2, 2] / max(np.linalg.norm(T.rotation[:2, 2]), 1e-9)
+        r = rng.uniform(*problem.config.base_distance_m)
+        lateral = rng.uniform(-0.35, 0.35)
+        xy = T.translation[:2] - r * axis + lateral * np.array([-axis[1], axis[0]])
+        yaw = np.arctan2(axis[1], axis[0]) + rng.uniform(-0.8, 0.8)
+        q[:4] = (xy[0], xy[1], np.cos(yaw), np.sin(yaw))
+    return q
+
+
+def sample_pregrasp(
+    problem: PlanningProblem,
+    handle: HandleFrame,
+    q_current: npt.NDArray[np.float64],
+    rng: np.random.Generator,
+    free_base: bool,
+    attempts: int,
+) -> SampleOutcome:
+    """Try `attempts` seeds; return the first pre-grasp passing every stage.
+
+    Stages: the pre-grasp pose projects (torso + arm, and the base when `free_base`), the
+    head's look-at at the tags' centre projects and every tag is in the image, the
+    configuration is collision-free (and the folded arm at that base for a new base), and
+    the approach line projects and is collision-free.
+    """
+    model = problem.model
+    pre = ConstraintSet(
+        model,
+        (
+            pregrasp_constraint(
+                f"pregrasp {handle.name}",
+                handle.frame_id,
+                problem.gripper_frame_id,
+                handle.symmetric,
+                (0.0, 0.0, 1.0),
+                handle.pregrasp_distance_m,
+            ),
+        ),
+    )
+    look = ConstraintSet(
+        model, (LookAtConstraint("look", problem.camera.frame_id, problem.look_target_frame_id),)
+    )
+    body = problem.arm_v[:8] if not free_base else np.r_[np.arange(3), problem.arm_v[:8]]
+    head = problem.arm_v[8:]
+    best = 0
+    for _ in range(attempts):
+        q0 = _seed(problem, handle, q_current, rng, free_base)
+        first = project(pre, q0, body, problem.bounds, problem.config.projector)
+        if not first.converged:
+            continue
+        best = max(best, 1)
+        second = project(look, first.q, head, problem.bounds, problem.config.projector)
+        if not second.converged or not tags_visible(problem, second.q):
+            continue
+        best = max(best, 2)
+        q = second.q
+        if not problem.checker.is_valid(q, "arm") or (
+            free_base and not problem.checker.is_valid(problem.with_home(q), "arm")
+        ):
+            continue
+        best = max(best, 3)
+        line = compute_approach(problem, handle, q)
+        if line is not None:
+            return SampleOutcome(PregraspSample(q, line), "")
+    return SampleOutcome(None, STAGES[best])

@@ -1,0 +1,57 @@
+"""Ground truth from PhysX: contacts and forces between the held tool and the world."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sapien
+
+
+@dataclass(frozen=True)
+class ToolContact:
+    """The contact between the tool and one world body during the last physics step.
+
+    Attributes:
+        body: Name of the world body (e.g. ``part``).
+        force_n: Magnitude of the total contact force, in newtons.
+        force_world_n: Total force on the tool, world frame, (3,), in newtons.
+        points_world_m: Contact points, world frame, in metres.
+        min_separation_m: Smallest separation (negative: penetration), in metres.
+    """
+
+    body: str
+    force_n: float
+    force_world_n: tuple[float, float, float]
+    points_world_m: tuple[tuple[float, float, float], ...]
+    min_separation_m: float
+
+
+def tool_contacts(scene: sapien.Scene, tool_name: str, dt_s: float) -> tuple[ToolContact, ...]:
+    """Contacts of the tool with any other body in the last step, sorted by body name.
+
+    Args:
+        scene: The scene (after `step`).
+        tool_name: The tool's entity (link) name, unique in the scene.
+        dt_s: The physics step, in seconds (impulse / dt = force).
+    """
+    sums: dict[str, tuple[np.ndarray, list[tuple[float, float, float]], float]] = {}
+    for contact in scene.get_contacts():
+        b0, b1 = contact.bodies
+        if b0.entity.name == tool_name:
+            sign, other = 1.0, b1
+        elif b1.entity.name == tool_name:
+            sign, other = -1.0, b0
+        else:
+            continue
+        force, points, sep = sums.get(other.entity.name, (np.zeros(3), [], np.inf))
+        for point in contact.points:
+            # SAPIEN reports the impulse applied on body 0 (checked: a bit pushed into a plate).
+            force = force + sign * np.asarray(point.impulse, dtype=np.float64) / dt_s
+            points.append(tuple(float(x) for x in point.position))
+            sep = min(sep, float(point.separation))
+        sums[other.entity.name] = (force, points, sep)
+    return tuple(
+        ToolContact(name, float(np.linalg.norm(f)), tuple(float(x) for x in f), tuple(p), s)
+        for name, (f, p, s) in sorted(sums.items())
+    )

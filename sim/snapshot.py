@@ -1,0 +1,55 @@
+"""Render the head camera and an overview camera of a scenario, for a person to look at."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from components.scenario import Scenario
+from sim.base import PlanarPose
+from sim.camera import add_free_camera, capture_rgb
+from sim.world import World
+
+
+def overview_eye(scenario: Scenario) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """An eye point and target showing both the robot's start and the part (world, m)."""
+    start = np.array([scenario.robot.base_start.x_m, scenario.robot.base_start.y_m, 0.8])
+    part = scenario.part.pose.matrix()[:3, 3]
+    target = (start + part) / 2
+    span = np.linalg.norm(part[:2] - start[:2])
+    return target + np.array([-0.3 * span, -1.3 * span, 1.0 + 0.4 * span]), target
+
+
+def render_snapshot(
+    scenario: Scenario, seed: int, posture: str = "home", base: PlanarPose | None = None
+) -> npt.NDArray[np.uint8]:
+    """Head-camera image (left) and overview image (right), side by side, RGB.
+
+    Args:
+        scenario: The scenario.
+        seed: Run seed (faults as sampled for it; the head image has its image faults).
+        posture: Named posture of the robot.
+        base: Base pose (default: the scenario's start pose).
+    """
+    world = World(scenario, seed)
+    try:
+        world.reset_robot(scenario.robot.posture(posture), base or world.true_base_pose())
+        world.step()
+        eye, target = overview_eye(scenario)
+        overview = add_free_camera(world.scene, eye, target, 640, 480, 55.0)
+        head = world.capture()
+        if head is None:
+            head = world.render_true()
+        head = cv2.resize(head, (640, 480))
+        return np.concatenate([head, capture_rgb(world.scene, overview)], axis=1)
+    finally:
+        world.close()
+
+
+def write_snapshot(image: npt.NDArray[np.uint8], out: Path) -> None:
+    """Write an RGB image as PNG."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(out), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
