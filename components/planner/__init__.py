@@ -25,7 +25,7 @@ from components.planner.problem import PlanningProblem
 from components.planner.result import PlanFailure, PlannedPath, PlanPart, PlanResult, PlanStats
 from components.planner.scenario_adapter import build_problem
 from components.planner.search import plan_task
-from components.planner.trajectory import Trajectory, TrajectoryPoint
+from components.trajectory import Trajectory, TrajectoryPoint
 
 __all__ = [
     "ConstraintGraph",

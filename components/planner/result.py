@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from components.planner.trajectory import Trajectory
+from components.trajectory import Trajectory
 
 
 @dataclass(frozen=True)

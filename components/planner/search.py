@@ -24,7 +24,7 @@ from components.planner.problem import HandleFrame, PlanningProblem
 from components.planner.result import PlanFailure, PlannedPath, PlanPart, PlanResult, PlanStats
 from components.planner.sampling import sample_pregrasp
 from components.planner.time_param import Knots, along_dense_path, rest_to_rest
-from components.planner.trajectory import Trajectory
+from components.trajectory import Trajectory
 
 
 class _Segment(NamedTuple):

@@ -10,6 +10,7 @@ exception inside `step` publishes a fault and exits non-zero.
 from __future__ import annotations
 
 import logging
+import os
 import queue
 import signal
 import threading
@@ -37,6 +38,7 @@ from components.runtime.stepping import Stepper
 
 log = logging.getLogger(__name__)
 _POLL_S = 0.05
+_SPIN_S = 0.0005
 
 
 @dataclass(frozen=True)
@@ -155,11 +157,24 @@ class LiveRunner:
             next_tick += self.spec.period_ns
         return state, next_tick
 
+    def _next_sample(self) -> tuple[str, bytes] | None:
+        # Spin briefly (yielding the CPU and the GIL) before blocking: an idle virtual CPU
+        # wakes up slowly, and in lockstep the next input is usually due within microseconds.
+        end = time.perf_counter() + _SPIN_S
+        while time.perf_counter() < end:
+            try:
+                return self._samples.get_nowait()
+            except queue.Empty:
+                os.sched_yield()
+        try:
+            return self._samples.get(timeout=_POLL_S)
+        except queue.Empty:
+            return None
+
     def _receive(self) -> bool:
         """Decode every sample waiting (blocking briefly for the first); False if none came."""
-        try:
-            item = self._samples.get(timeout=_POLL_S)
-        except queue.Empty:
+        item = self._next_sample()
+        if item is None:
             return False
         while True:
             self._accept(*item)
@@ -187,10 +202,12 @@ class LiveRunner:
     def _step(self, state: Any, inbox: list[tuple[str, Message]], now_ns: int) -> Any:
         result = self.stepper.run(state, inbox, now_ns)
         self._last_stamp_ns = now_ns
+        # The trace goes first: a put right after an express put delays the latter's flush
+        # (measured: +300 µs per round trip), and the outputs are what a peer is waiting for.
+        self._pub[self.stepper.trace_topic](encode(result.trace))
         for topic, message in result.published:
             self._pub[topic](encode(message))
             self.counters.published(topic)
-        self._pub[self.stepper.trace_topic](encode(result.trace))
         return result.state
 
     def _publish_fault(self, kind: str, topic: str, detail: str) -> None:

@@ -19,6 +19,8 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+import bus_schemas
+
 
 class TrajectoryPoint(NamedTuple):
     """Configuration (nq,) and velocity (nv,) at one time (velocity of the base in its frame)."""
@@ -70,3 +72,24 @@ class Trajectory:
         q = pin.integrate(model, self.q[k], u)
         J = pin.dIntegrate(model, self.q[k], u, pin.ArgumentPosition.ARG1)
         return TrajectoryPoint(q, J @ du)
+
+
+def trajectory_from_msg(msg: bus_schemas.Trajectory) -> Trajectory:
+    """The trajectory carried by a `Plan` message."""
+    return Trajectory(
+        times_s=np.asarray(msg.times_s.to_numpy(), dtype=np.float64),
+        q=np.asarray(msg.q.to_numpy(), dtype=np.float64),
+        v=np.asarray(msg.v.to_numpy(), dtype=np.float64),
+    )
+
+
+def trajectory_to_msg(
+    trajectory: Trajectory, joint_names: tuple[str, ...]
+) -> bus_schemas.Trajectory:
+    """The bus form of a trajectory (float64 arrays, evaluated identically after decoding)."""
+    return bus_schemas.Trajectory(
+        times_s=bus_schemas.from_numpy(trajectory.times_s, np.float64),
+        q=bus_schemas.from_numpy(trajectory.q, np.float64),
+        v=bus_schemas.from_numpy(trajectory.v, np.float64),
+        joint_names=joint_names,
+    )
