@@ -15,6 +15,8 @@ class SegmentActivation(Record, tag="execution.SegmentActivation/1"):
         t_plan_s: Time along the plan at which the reference is evaluated.
         open_loop: Omit the measured (vision) task.
         stop: Zero command (robot stopped: run done, failed or aborted).
+        plan_rate: d(t_plan)/dt: 1 following the plan, 0 holding (waiting for the measured
+            error to converge), -1 retreating along the part; scales the feed-forward.
     """
 
     header: Header
@@ -23,6 +25,7 @@ class SegmentActivation(Record, tag="execution.SegmentActivation/1"):
     t_plan_s: float = 0.0
     open_loop: bool = False
     stop: bool = False
+    plan_rate: float = 1.0
 
 
 class FsmState(Record, tag="execution.FsmState/1"):

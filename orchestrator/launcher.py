@@ -90,9 +90,24 @@ class Launcher:
                     raise LaunchError(f"components never came alive: {missing}\n{tails}")
                 self._changed.wait(0.05)
 
+    def effective_config(self, name: str) -> dict[str, Any]:
+        """A process's config: the graph's, with the run's overrides on top."""
+        entry = self.plan.graph.entry(name)
+        return {**entry.config, **self.plan.config_overrides.get(name, {})}
+
+    def recording_metadata(self) -> dict[str, str]:
+        """The run's metadata record: what replay needs to rebuild every component."""
+        processes = {
+            p.name: {"component": p.component, "config": self.effective_config(p.name),
+                     "replay": p.replay}
+            for p in self.plan.graph.processes
+        }  # fmt: skip
+        return {**self.plan.metadata, "run_id": self.plan.run_id, "seed": str(self.plan.seed),
+                "processes": json.dumps(processes, sort_keys=True)}  # fmt: skip
+
     def _component_argv(self, name: str) -> list[str]:
         entry = self.plan.graph.entry(name)
-        config = {**entry.config, **self.plan.config_overrides.get(name, {})}
+        config = self.effective_config(name)
         argv = [
             "-m",
             "components.runtime",
@@ -130,7 +145,7 @@ class Launcher:
         self.bus.watch_alive(self._on_alive)
         argv = ["-m", "components.recorder", "--run-id", self.plan.run_id,
                 "--out", str(self.recording), "--connect", self.endpoint,
-                "--metadata", json.dumps(dict(self.plan.metadata))]  # fmt: skip
+                "--metadata", json.dumps(self.recording_metadata())]  # fmt: skip
         self.processes.spawn("recorder", argv)
         self.wait_alive(["recorder"], timeout_s=30)
 

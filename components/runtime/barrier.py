@@ -48,7 +48,11 @@ class InputBuffer:
                 required = (due // spec.period_ns) * spec.period_ns
                 if self._latest_stamp.get(topic, -1) < required:
                     missing.append(topic)
-            elif spec.policy == "latched" and topic not in self._latest_stamp:
+            elif (
+                spec.policy == "latched"
+                and now_ns - spec.lag_ns >= 0
+                and topic not in self._latest_stamp
+            ):
                 missing.append(topic)
         return missing
 

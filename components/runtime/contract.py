@@ -18,9 +18,10 @@ from bus_schemas import Header, Message, types_of
 StateT = TypeVar("StateT")
 
 # barrier: the step for tick t waits for this input's message of tick t - lag (one message per
-#          producer period); latched: waits until one message arrived, then takes new ones as
-#          they come (a plan); async: takes whatever has arrived (not deterministic live, but
-#          step traces make replay exact).
+#          producer period); latched: from tick `lag` on, waits until one message arrived, then
+#          takes new ones as they come (a plan, asked for at tick 0 and needed from tick 1);
+#          async: takes whatever has arrived (not deterministic live, but step traces make
+#          replay exact).
 InputPolicy = Literal["barrier", "latched", "async"]
 
 

@@ -91,3 +91,11 @@ def test_barrier_never_runs_a_tick_with_a_missing_message(lag: int) -> None:
         assert buf.waiting_for(t) == []
         inbox = buf.take(t)
         assert all(m.header.stamp_ns <= t - lag for _, m in inbox)
+
+
+def test_latched_input_with_lag_lets_the_first_ticks_run_without_it() -> None:
+    buf = InputBuffer({"planner/plan": InputSpec("latched", 0, P)})
+    assert buf.waiting_for(0) == []
+    assert buf.waiting_for(P) == ["planner/plan"]
+    buf.add("planner/plan", SAMPLES["planning.Plan/1"]())
+    assert buf.waiting_for(P) == []

@@ -1,0 +1,173 @@
+"""The FSM as a component (process "fsm"): asks for the plan, then runs its parts in turn.
+
+Tick 0 publishes the plan request; the plan is a latched input needed from tick 1 on, so the
+whole system waits for it (in wall time) without any dependence on when it arrives. Every tick
+publishes the activation the controller runs (computed from the controller's task errors of
+the previous tick: lag one tick) and the FSM's state.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from bus_schemas import (
+    FsmState as FsmStateMsg,
+)
+from bus_schemas import (
+    Message,
+    Plan,
+    PlanFailed,
+    PlanRequest,
+    SegmentActivation,
+    TaskErrors,
+)
+from components.runtime.contract import ComponentError, ComponentSpec, InputSpec, stamp
+from components.scenario import ScenarioError, load_scenario
+from orchestrator.fsm import (
+    FINAL,
+    ErrorNorms,
+    Event,
+    FsmConfig,
+    FsmState,
+    Mode,
+    PartInfo,
+    apply_event,
+    detect_event,
+    label,
+    plan_rate,
+)
+
+
+@dataclass(frozen=True)
+class FsmComponentConfig:
+    """Attributes:
+    scenario: Scenario file; its text goes in the plan request, its control rate is our tick.
+    plan_seed: Planner seed.
+    goal: Hole names to visit (empty: the whole task).
+    fsm: Thresholds, timeouts and the open-loop switch.
+    """
+
+    scenario: str
+    plan_seed: int = 0
+    goal: tuple[str, ...] = ()
+    linear_threshold_m: float = 0.001
+    angular_threshold_rad: float = 0.02
+    converge_timeout_s: float = 8.0
+    max_retries: int = 1
+    max_run_s: float = 600.0
+    open_loop: bool = False
+
+
+@dataclass(frozen=True)
+class FsmComponentState:
+    fsm: FsmState = field(default_factory=FsmState)
+    parts: tuple[PartInfo, ...] = ()
+    plan_failure: str = ""
+
+
+class FsmComponent:
+    """Runs the plan's parts: activation of each part, waiting for servo convergence."""
+
+    Config = FsmComponentConfig
+
+    def __init__(self, config: FsmComponentConfig) -> None:
+        try:
+            scenario = load_scenario(Path(config.scenario))
+        except ScenarioError as exc:
+            raise ComponentError(f"fsm: {exc}") from exc
+        self.scenario_text = Path(config.scenario).read_text()
+        self.config = config
+        period = scenario.timing.control_period_ns
+        self.fsm_config = FsmConfig(
+            period_ns=period, linear_threshold_m=config.linear_threshold_m,
+            angular_threshold_rad=config.angular_threshold_rad,
+            converge_timeout_s=config.converge_timeout_s, max_retries=config.max_retries,
+            max_run_s=config.max_run_s, open_loop=config.open_loop,
+        )  # fmt: skip
+        self.spec = ComponentSpec(
+            name="fsm",
+            inputs={
+                "planner/plan": InputSpec("latched", 0, period),
+                "controller/task_errors": InputSpec("barrier", period, period),
+            },
+            outputs={
+                "fsm/plan_request": (PlanRequest,),
+                "fsm/activation": (SegmentActivation,),
+                "fsm/state": (FsmStateMsg,),
+            },
+            period_ns=period,
+        )
+
+    def initial_state(self, seed: int) -> FsmComponentState:
+        del seed  # the FSM draws no random numbers
+        return FsmComponentState()
+
+    def step(
+        self, state: FsmComponentState, inbox: Sequence[Message], now_ns: int
+    ) -> tuple[FsmComponentState, list[Message]]:
+        outputs: list[Message] = []
+        if now_ns == 0:
+            request = PlanRequest(
+                header=stamp(now_ns), request_id=1, seed=self.config.plan_seed,
+                scenario_toml=self.scenario_text, goal=self.config.goal,
+            )  # fmt: skip
+            outputs.append(request)
+        state, event = self._event(state, inbox, now_ns)
+        fsm = (
+            state.fsm
+            if event is None
+            else apply_event(state.fsm, event, state.parts, self.fsm_config)
+        )
+        if event is None:
+            fsm = replace(fsm, transition="")
+        state = replace(state, fsm=fsm)
+        return state, [*outputs, *self._publish(state, now_ns)]
+
+    def _event(
+        self, state: FsmComponentState, inbox: Sequence[Message], now_ns: int
+    ) -> tuple[FsmComponentState, Event | None]:
+        if state.fsm.mode is Mode.INIT:
+            for message in inbox:
+                if isinstance(message, Plan):
+                    parts = tuple(
+                        PartInfo.from_seconds(p.t_start_s, p.t_end_s, p.kind) for p in message.parts
+                    )
+                    return replace(state, parts=parts), Event.PLAN
+                if isinstance(message, PlanFailed):
+                    why = f"{message.reason}: {message.subject}"
+                    return replace(state, plan_failure=why), Event.PLAN_FAILED
+            return state, None
+        if state.fsm.mode in FINAL:
+            return state, None
+        if now_ns * 1e-9 > self.fsm_config.max_run_s:
+            return state, Event.RUN_TIMEOUT
+        fsm, event = detect_event(state.fsm, state.parts, _measured_error(inbox), self.fsm_config)
+        return replace(state, fsm=fsm), event
+
+    def _publish(self, state: FsmComponentState, now_ns: int) -> list[Message]:
+        fsm = state.fsm
+        part = state.parts[fsm.part] if 0 <= fsm.part < len(state.parts) else None
+        active = part is not None and fsm.mode not in FINAL
+        reason = fsm.reason if not state.plan_failure else f"{fsm.reason} ({state.plan_failure})"
+        return [
+            SegmentActivation(header=stamp(now_ns), part_index=fsm.part if active else -1,
+                              kind=part.kind if active and part else "",
+                              t_plan_s=fsm.t_plan_ns * 1e-9,
+                              open_loop=self.config.open_loop, stop=fsm.mode in FINAL,
+                              plan_rate=plan_rate(fsm.mode)),
+            FsmStateMsg(header=stamp(now_ns), state=label(fsm), part_index=fsm.part,
+                        transition=fsm.transition, reason=reason, retries=fsm.retries),
+        ]  # fmt: skip
+
+
+def _measured_error(inbox: Sequence[Message]) -> ErrorNorms | None:
+    """The worst measured task error of the latest TaskErrors, or None without one."""
+    errors = [m for m in inbox if isinstance(m, TaskErrors)]
+    if not errors:
+        return None
+    measured = [t for t in errors[-1].tasks if t.measured]
+    if not measured:
+        return None
+    return ErrorNorms(max(t.linear_norm for t in measured), max(t.angular_norm for t in measured))
