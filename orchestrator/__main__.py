@@ -22,9 +22,36 @@ def _parser() -> argparse.ArgumentParser:
     demo.add_argument("--out", type=Path, default=None)
     demo.add_argument("--seconds", type=float, default=2.0)
     demo.add_argument("--seed", type=int, default=0)
+    launch = sub.add_parser("launch", help="run the whole system on a scenario")
+    launch.add_argument("scenario", type=Path)
+    launch.add_argument("--seed", type=int, default=0)
+    launch.add_argument("--open-loop", action="store_true", help="no vision task (comparison)")
+    launch.add_argument("--out", type=Path, default=None, help="output folder (default: new)")
+    launch.add_argument("--set", dest="sets", action="append", default=[],
+                        metavar="PROC.KEY=VALUE", help="override a process's config")  # fmt: skip
+    launch.add_argument("--graph", type=Path, default=None, help="launch graph (default: ours)")
+    launch.add_argument("--timeout", type=float, default=3600.0, help="wall-clock bound (s)")
     info = sub.add_parser("info", help="describe a recording")
     info.add_argument("recording", type=Path)
     return p
+
+
+def _launch(args: argparse.Namespace, argv: list[str] | None) -> int:
+    from components.scenario import ScenarioError
+    from orchestrator.graph import DEFAULT_GRAPH, GraphError
+    from orchestrator.launch import LaunchOptions, launch
+    from orchestrator.launcher import LaunchError
+
+    opts = LaunchOptions(
+        scenario=args.scenario, seed=args.seed, open_loop=args.open_loop, out=args.out,
+        sets=args.sets, graph=args.graph or DEFAULT_GRAPH, wall_timeout_s=args.timeout,
+        command_line=" ".join(["python -m orchestrator", *(argv or sys.argv[1:])]),
+    )  # fmt: skip
+    try:
+        return launch(opts)
+    except (ScenarioError, GraphError, LaunchError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -35,6 +62,8 @@ def main(argv: list[str] | None = None) -> int:
 
         run_demo(args.out, args.seconds, args.seed)
         return 0
+    if args.command == "launch":
+        return _launch(args, argv)
     if args.command == "info":
         from orchestrator.recording_info import describe, format_info
 

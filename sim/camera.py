@@ -3,6 +3,13 @@
 SAPIEN cameras look along their +x with z up; an optical frame looks along +z with y down:
 `T_optical_sapien` maps one to the other. SAPIEN's principal point is half a pixel off
 OpenCV's convention (OpenCV puts pixel centres at integers): cx_sapien = cx_opencv + 0.5.
+
+With the minimal shader the pictures are 8-bit (``r8g8b8a8unorm`` for ``Color`` and
+``ColorRaw``, 16-bit integers for ``PositionSegmentation``) instead of 32-bit floats: less
+memory traffic in lavapipe and no float→uint8 conversion (measured in ``bench/sim.py``).
+The minimal shader's G-buffer colour is already the final shaded colour, so the 8-bit
+G-buffer loses nothing beyond the final 8-bit quantisation. Pitfall (SAPIEN 3.0.3):
+``camera.get_picture_names()`` crashes the process; do not call it.
 """
 
 from __future__ import annotations
@@ -19,9 +26,21 @@ T_OPTICAL_SAPIEN = np.array(
 )
 
 
-def set_camera_shader(name: str) -> None:
-    """Select the camera shader for cameras created afterwards (``minimal`` or ``default``)."""
+def set_camera_shader(name: str, eight_bit: bool = True) -> None:
+    """Select the camera shader for cameras created afterwards (``minimal`` or ``default``).
+
+    Args:
+        name: Shader pack.
+        eight_bit: With ``minimal``: 8-bit pictures (faster); the ``default`` shader keeps
+            its float pictures.
+    """
     sapien.render.set_camera_shader_dir(name)
+    if name == "minimal":
+        color = "r8g8b8a8unorm" if eight_bit else "r32g32b32a32sfloat"
+        sapien.render.set_picture_format("Color", color)
+        sapien.render.set_picture_format("ColorRaw", color)
+        position = "r16g16b16a16sint" if eight_bit else "r32g32b32a32sint"
+        sapien.render.set_picture_format("PositionSegmentation", position)
 
 
 def _make_camera(
@@ -91,5 +110,7 @@ def capture_rgb(
     """Render one RGB frame, (height, width, 3) uint8 (call after the physics step)."""
     scene.update_render()
     camera.take_picture()
-    rgba = camera.get_picture("Color")  # (h, w, 4) float32 in [0, 1]
+    rgba = camera.get_picture("Color")  # (h, w, 4): uint8, or float32 in [0, 1]
+    if rgba.dtype == np.uint8:
+        return np.ascontiguousarray(rgba[:, :, :3])
     return np.ascontiguousarray((np.clip(rgba[:, :, :3], 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8))

@@ -55,3 +55,20 @@ def tool_contacts(scene: sapien.Scene, tool_name: str, dt_s: float) -> tuple[Too
         ToolContact(name, float(np.linalg.norm(f)), tuple(float(x) for x in f), tuple(p), s)
         for name, (f, p, s) in sorted(sums.items())
     )
+
+
+def strongest_contacts(
+    per_step: list[tuple[ToolContact, ...]],
+) -> tuple[ToolContact, ...]:
+    """For each body, the contact of the step where its force was largest, sorted by body.
+
+    Args:
+        per_step: The tool contacts of each physics step of a tick.
+    """
+    best: dict[str, ToolContact] = {}
+    for contacts in per_step:
+        for contact in contacts:
+            held = best.get(contact.body)
+            if held is None or contact.force_n > held.force_n:
+                best[contact.body] = contact
+    return tuple(best[name] for name in sorted(best))

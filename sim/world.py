@@ -18,7 +18,7 @@ from sim import faults as fault_lib
 from sim.base import DiffDriveLimits, PlanarPose, clip_command, integrate_unicycle, wrap_angle
 from sim.camera import capture_rgb, mount_head_camera, set_camera_shader
 from sim.errors import SimError
-from sim.ground_truth import ToolContact, tool_contacts
+from sim.ground_truth import ToolContact, strongest_contacts, tool_contacts
 from sim.poses import from_sapien, planar_matrix
 from sim.robot import SimRobot
 from sim.scene import build_obstacles, build_part, create_scene
@@ -122,10 +122,23 @@ class World:
         self.scene.step()
         self.time_ns += self.scenario.timing.physics_dt_ns
 
-    def step_tick(self) -> None:
-        """Advance one control tick (`timing.steps_per_tick` physics steps)."""
+    def step_tick(self, collect_contacts: bool = False) -> tuple[ToolContact, ...]:
+        """Advance one control tick (`timing.steps_per_tick` physics steps).
+
+        Args:
+            collect_contacts: Read the tool's contacts after every physics step.
+
+        Returns:
+            With `collect_contacts`, for each body the tool touched during the tick, its
+            contact at the step of largest force (so no peak between ticks is missed);
+            otherwise ().
+        """
+        per_step = []
         for _ in range(self.scenario.timing.steps_per_tick):
             self.step()
+            if collect_contacts:
+                per_step.append(self.tool_contacts())
+        return strongest_contacts(per_step)
 
     # ---- sensors (with faults) --------------------------------------------------------
     def encoder_positions(self) -> npt.NDArray[np.float64]:
@@ -135,6 +148,10 @@ class World:
     def joint_velocities(self) -> npt.NDArray[np.float64]:
         """Joint velocities (spec order, rad/s or m/s)."""
         return self.robot.joint_velocities()
+
+    def base_velocity(self) -> tuple[float, float]:
+        """The base's (v m/s, ω rad/s): the clipped command, which the kinematic base follows."""
+        return self._base_cmd
 
     def odometry(self) -> PlanarPose:
         """The base pose the robot believes: true pose + localisation offset."""

@@ -1,0 +1,186 @@
+"""One streaming pass over a recording: rebuild each step's inbox from the step traces, run it
+(in-process or on a live process), compare the outputs and write the new file.
+
+Only the swapped component's input topics are buffered, each message until the step that
+consumed it has run; recorded outputs wait for their replayed counterpart. Nothing else is
+kept (images of topics the component does not read are skipped, or copied through when a new
+file is written).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import NamedTuple, Protocol
+
+from bus_schemas import SchemaError, StepTrace, decode
+from components.recorder.reader import McapLog, RecordedMessage
+from components.runtime.replay_compare import Comparison
+from components.runtime.replay_config import ReplayError
+from components.runtime.replay_writer import ReplayWriter
+
+
+class NewOutput(NamedTuple):
+    """One message the replayed step produced (its step trace included, last)."""
+
+    topic: str
+    tag: str
+    payload: bytes
+    stamp_ns: int
+    seq: int
+
+
+class StepExecutor(Protocol):
+    """Runs the swapped component's steps: in this process, or as a live process."""
+
+    def run_step(
+        self, index: int, trace: StepTrace, inbox: Sequence[RecordedMessage]
+    ) -> list[NewOutput]: ...
+
+
+@dataclass(frozen=True)
+class Topics:
+    """The swapped component's topics."""
+
+    name: str
+    inputs: frozenset[str]
+    outputs: frozenset[str]
+
+    @property
+    def trace(self) -> str:
+        return f"{self.name}/step_trace"
+
+    @property
+    def replaced(self) -> frozenset[str]:
+        return self.outputs | {self.trace}
+
+
+class _Step(NamedTuple):
+    trace: StepTrace
+    log_time_ns: int
+
+
+@dataclass
+class StreamOutcome:
+    """What the pass did: steps replayed, traces found, and why it stopped early (if so)."""
+
+    steps: int = 0
+    traces: int = 0
+    stalled: str = ""
+
+
+class ReplayStream:
+    """The pass itself. Call `run` once."""
+
+    def __init__(
+        self,
+        log: McapLog,
+        topics: Topics,
+        executor: StepExecutor,
+        comparison: Comparison,
+        writer: ReplayWriter | None = None,
+    ) -> None:
+        self.log = log
+        self.topics = topics
+        self.executor = executor
+        self.comparison = comparison
+        self.writer = writer
+        self._inputs: dict[tuple[str, int], RecordedMessage] = {}
+        self._pending: deque[_Step] = deque()
+        self.outcome = StreamOutcome()
+
+    def run(self) -> StreamOutcome:
+        """Stream the recording once; returns the outcome (the comparison is filled in)."""
+        t = self.topics
+        wanted = None if self.writer is not None else t.inputs | t.replaced
+        for message in self.log.iter_messages(wanted):
+            if self.writer is not None and message.topic not in t.replaced:
+                self._copy(message)
+            if message.topic == t.trace:
+                self._add_trace(message)
+                self.comparison.add_recorded(
+                    message.topic, message.sequence, message.payload, message.publish_time_ns
+                )
+            elif message.topic in t.outputs:
+                self.comparison.add_recorded(
+                    message.topic, message.sequence, message.payload, message.publish_time_ns
+                )
+            elif message.topic in t.inputs:
+                self._inputs[(message.topic, message.sequence)] = message
+            else:
+                continue
+            self._advance()
+        if self._pending:
+            self.outcome.stalled = self._why_stalled(self._pending[0].trace)
+        self.comparison.finish(self.outcome.steps)
+        return self.outcome
+
+    def _copy(self, m: RecordedMessage) -> None:
+        assert self.writer is not None
+        self.writer.write(
+            m.topic,
+            m.schema if m.schema != "unknown" else "",
+            m.payload,
+            log_time_ns=m.log_time_ns,
+            publish_time_ns=m.publish_time_ns,
+            sequence=m.sequence,
+        )
+
+    def _add_trace(self, m: RecordedMessage) -> None:
+        try:
+            trace = decode(m.payload, key=m.topic, expected=StepTrace)
+        except SchemaError as exc:
+            raise ReplayError(f"cannot read a step trace of the recording: {exc}") from None
+        assert isinstance(trace, StepTrace)
+        expected = self.outcome.traces
+        if trace.header.seq != expected:
+            raise ReplayError(
+                f"{m.topic}: step trace seq {trace.header.seq} where {expected} was due: the "
+                "recording lost step traces, so the component's state cannot be rebuilt"
+            )
+        for ref in trace.consumed:
+            if ref.key not in self.topics.inputs:
+                raise ReplayError(
+                    f"{m.topic} seq {expected}: step consumed {ref.key!r}, which the current "
+                    f"{self.topics.name} does not declare as an input "
+                    f"(inputs: {sorted(self.topics.inputs)})"
+                )
+        self.comparison.expect(expected, [(r.key, r.seq) for r in trace.produced])
+        self._pending.append(_Step(trace, m.log_time_ns))
+        self.outcome.traces += 1
+
+    def _advance(self) -> None:
+        while self._pending:
+            step = self._pending[0]
+            refs = [(r.key, r.seq) for r in step.trace.consumed]
+            if not all(ref in self._inputs for ref in refs):
+                return
+            self._pending.popleft()
+            inbox = [self._inputs.pop(ref) for ref in refs]
+            index = self.outcome.steps
+            outputs = self.executor.run_step(index, step.trace, inbox)
+            self.outcome.steps += 1
+            for position, out in enumerate(outputs):
+                self.comparison.add_new(
+                    index, position, out.topic, out.seq, out.payload, out.stamp_ns
+                )
+                if self.writer is not None:
+                    self.writer.write(
+                        out.topic,
+                        out.tag,
+                        out.payload,
+                        log_time_ns=step.log_time_ns,
+                        publish_time_ns=out.stamp_ns,
+                        sequence=out.seq,
+                    )
+
+    def _why_stalled(self, trace: StepTrace) -> str:
+        missing = [
+            f"{r.key} seq {r.seq}" for r in trace.consumed if (r.key, r.seq) not in self._inputs
+        ]
+        return (
+            f"step {self.outcome.steps} (tick {trace.now_ns} ns) consumed "
+            f"{', '.join(missing)}, which the recording does not hold; "
+            f"{len(self._pending)} recorded step(s) not replayed"
+        )

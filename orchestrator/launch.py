@@ -1,0 +1,140 @@
+"""``python -m orchestrator launch SCENARIO``: the whole system, one run, one MCAP file.
+
+Starts the recorder and every process of the launch graph, lets the FSM ask for the plan and
+run its parts, watches liveliness (a dead component fails the run, naming it), stops
+everything cleanly (also on Ctrl-C), then evaluates the recording into ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import threading
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from bus_schemas import FsmState, decode
+from components.scenario import load_scenario
+from orchestrator.evaluation import evaluate_recording, format_table
+from orchestrator.graph import DEFAULT_GRAPH, LaunchGraph, load_graph
+from orchestrator.launcher import Launcher, RunPlan
+from orchestrator.overrides import merge, parse_sets, substitute_scenario
+from orchestrator.run_ids import new_run_dir
+
+FINAL_STATES = ("done", "failed", "aborted")
+
+
+@dataclass
+class LaunchOptions:
+    """What the user asked for on the command line."""
+
+    scenario: Path
+    seed: int = 0
+    open_loop: bool = False
+    out: Path | None = None
+    sets: Sequence[str] = ()
+    graph: Path = DEFAULT_GRAPH
+    wall_timeout_s: float = 3600.0
+    command_line: str = ""
+
+
+@dataclass
+class RunWatch:
+    """What the launcher sees of the run while it goes: FSM states and deaths."""
+
+    state: str = "init"
+    part: int = -1
+    finished: threading.Event = field(default_factory=threading.Event)
+    dead: list[str] = field(default_factory=list)
+    last_print: float = 0.0
+
+    def on_state(self, topic: str, payload: bytes) -> None:
+        msg = decode(payload, key=topic)
+        if not isinstance(msg, FsmState):
+            return
+        self.state, self.part = msg.state, msg.part_index
+        now = time.monotonic()
+        if msg.transition or now - self.last_print > 0.5:
+            self.last_print = now
+            sys.stderr.write(f"\r[{msg.header.stamp_ns / 1e9:7.2f} s sim] {msg.state:24}")
+            if msg.transition:
+                sys.stderr.write(f"  {msg.transition}: {msg.reason}\n")
+            sys.stderr.flush()
+        if msg.state in FINAL_STATES:
+            self.finished.set()
+
+    def on_death(self, component: str) -> None:
+        self.dead.append(component)
+        self.finished.set()
+
+
+def process_configs(graph: LaunchGraph, opts: LaunchOptions) -> dict[str, dict[str, object]]:
+    """Every process's config: graph + scenario + seed + open loop + ``--set``."""
+    sets = parse_sets(opts.sets, graph)
+    configs = {}
+    for entry in graph.processes:
+        config = substitute_scenario(entry.config, str(opts.scenario))
+        if entry.name == "fsm":
+            config = {**config, "plan_seed": opts.seed, "open_loop": opts.open_loop}
+        if entry.name == "controller":
+            config = {**config, "open_loop": opts.open_loop}
+        configs[entry.name] = merge(config, sets.get(entry.name, {}))
+    return configs
+
+
+def launch(opts: LaunchOptions) -> int:
+    """Run the system once; returns 0 iff the task succeeded."""
+    scenario = load_scenario(opts.scenario)
+    graph = load_graph(opts.graph)
+    run_id, out = new_run_dir(opts.out)
+    metadata = {
+        "scenario": opts.scenario.read_text(),
+        "scenario_path": str(opts.scenario),
+        "command": opts.command_line,
+        "open_loop": str(opts.open_loop),
+    }
+    plan = RunPlan(graph=graph, run_id=run_id, out_dir=out, seed=opts.seed,
+                   config_overrides=process_configs(graph, opts), metadata=metadata)  # fmt: skip
+    watch = RunWatch()
+    started = time.monotonic()
+    outcome = "finished"
+    launcher = Launcher(plan, on_death=watch.on_death)
+    try:
+        launcher.start_infrastructure()
+        assert launcher.bus is not None
+        launcher.bus.subscribe("fsm/state", watch.on_state)
+        launcher.start_components()
+        print(f"run {run_id}: all components alive, planning...", file=sys.stderr)
+        if not watch.finished.wait(opts.wall_timeout_s):
+            outcome = "wall-clock timeout"
+    except KeyboardInterrupt:
+        outcome = "aborted by the user (Ctrl-C)"
+    finally:
+        launcher.stop()
+    wall = time.monotonic() - started
+    return _report(opts, scenario, launcher, watch, outcome, wall, out)
+
+
+def _report(opts, scenario, launcher, watch, outcome, wall, out) -> int:  # type: ignore[no-untyped-def]
+    sys.stderr.write("\n")
+    evaluation = evaluate_recording(launcher.recording, scenario)
+    if watch.dead:
+        evaluation.success = False
+        evaluation.failure = f"component died: {', '.join(watch.dead)}"
+    elif outcome != "finished":
+        evaluation.success = False
+        evaluation.failure = outcome
+    summary = {**evaluation.to_json(), "run_id": launcher.plan.run_id, "seed": opts.seed,
+               "open_loop": opts.open_loop, "wall_time_s": wall,
+               "real_time_factor": evaluation.sim_time_s / wall if wall > 0 else 0.0,
+               "recording": str(launcher.recording)}  # fmt: skip
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    print(format_table(evaluation))
+    print(
+        f"sim {evaluation.sim_time_s:.1f} s in {wall:.1f} s wall (real-time factor "
+        f"{summary['real_time_factor']:.2f}); recording {launcher.recording}; "
+        f"summary {out / 'summary.json'}"
+    )
+    return 0 if evaluation.success else 1
