@@ -3,6 +3,8 @@
 Commands:
     demo                  the smallest real run (recorder + two components), then `info`
     info RUN.mcap         what a recording holds: channels, schemas, counts, time span, gaps
+    replay RUN.mcap --swap C [--out NEW.mcap] [--set k=v] [--atol X] [--live]
+                          re-run one component against a recording, report the first divergence
 """
 
 from __future__ import annotations
@@ -33,6 +35,9 @@ def _parser() -> argparse.ArgumentParser:
     launch.add_argument("--timeout", type=float, default=3600.0, help="wall-clock bound (s)")
     info = sub.add_parser("info", help="describe a recording")
     info.add_argument("recording", type=Path)
+    from orchestrator.replay_cli import add_replay_parser
+
+    add_replay_parser(sub)
     return p
 
 
@@ -64,6 +69,10 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.command == "launch":
         return _launch(args, argv)
+    if args.command == "replay":
+        from orchestrator.replay_cli import replay_command
+
+        return replay_command(args.recording, args.swap, args.out, args.sets, args.atol, args.live)
     if args.command == "info":
         from orchestrator.recording_info import describe, format_info
 

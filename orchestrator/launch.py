@@ -11,7 +11,7 @@ import json
 import sys
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -84,8 +84,14 @@ def process_configs(graph: LaunchGraph, opts: LaunchOptions) -> dict[str, dict[s
     return configs
 
 
-def launch(opts: LaunchOptions) -> int:
-    """Run the system once; returns 0 iff the task succeeded."""
+def launch(opts: LaunchOptions, on_started: Callable[[Launcher], None] | None = None) -> int:
+    """Run the system once; returns 0 iff the task succeeded.
+
+    Args:
+        opts: The command line's options.
+        on_started: Called (in its own thread) once every component is alive: tests use it
+            to inject traffic or kill a component.
+    """
     scenario = load_scenario(opts.scenario)
     graph = load_graph(opts.graph)
     run_id, out = new_run_dir(opts.out)
@@ -107,6 +113,8 @@ def launch(opts: LaunchOptions) -> int:
         launcher.bus.subscribe("fsm/state", watch.on_state)
         launcher.start_components()
         print(f"run {run_id}: all components alive, planning...", file=sys.stderr)
+        if on_started is not None:
+            threading.Thread(target=on_started, args=(launcher,), daemon=True).start()
         if not watch.finished.wait(opts.wall_timeout_s):
             outcome = "wall-clock timeout"
     except KeyboardInterrupt:

@@ -30,7 +30,8 @@ def render_snapshot(
 
     Args:
         scenario: The scenario.
-        seed: Run seed (faults as sampled for it; the head image has its image faults).
+        seed: The world's seed (faults as sampled for it; the head image has its image
+            faults); the CLI passes `component_seed(run seed, "sim")`, as a run does.
         posture: Named posture of the robot.
         base: Base pose (default: the scenario's start pose).
     """

@@ -85,8 +85,9 @@ class VisionState:
     def with_tracking(self, camera: str, tracking: TrackingState) -> VisionState:
         """A copy with the tracking state of `camera` replaced (cameras kept sorted)."""
         others = tuple((name, t) for name, t in self.tracking if name != camera)
-        return replace(self, tracking=tuple(sorted((*others, (camera, tracking)),
-                                                   key=lambda item: item[0])))
+        return replace(
+            self, tracking=tuple(sorted((*others, (camera, tracking)), key=lambda item: item[0]))
+        )
 
 
 def build_tag_map(scenario_path: str) -> TagMap:
@@ -99,10 +100,12 @@ def build_tag_map(scenario_path: str) -> TagMap:
         scenario = load_scenario(Path(scenario_path))
     except (ScenarioError, OSError) as exc:
         raise ComponentError(f"vision: scenario {scenario_path!r}: {exc}") from exc
-    return TagMap(tuple(
-        TagPlacement(p.tag_id, p.object_name, p.size_m, np.array(p.T_object_tag))
-        for p in scenario.tag_map().values()
-    ))
+    return TagMap(
+        tuple(
+            TagPlacement(p.tag_id, p.object_name, p.size_m, np.array(p.T_object_tag))
+            for p in scenario.tag_map().values()
+        )
+    )
 
 
 class VisionComponent:
@@ -146,9 +149,7 @@ class VisionComponent:
                 outputs.extend(produced)
         return state, outputs
 
-    def _process(
-        self, state: VisionState, image: CameraImage
-    ) -> tuple[VisionState, list[Message]]:
+    def _process(self, state: VisionState, image: CameraImage) -> tuple[VisionState, list[Message]]:
         state = replace(state, frames=state.frames + 1)
         if image.dropped:
             state = replace(state, dropped_frames=state.dropped_frames + 1)
@@ -157,15 +158,19 @@ class VisionComponent:
             grey = grey_image_of(image)
             camera = camera_model_of(image.intrinsics)
         except InvalidInput as exc:
-            event = Event(header=stamp(image.header.stamp_ns), kind="invalid_image",
-                          message=f"camera {image.camera!r}: {exc}",
-                          values={"invalid_frames": float(state.invalid_frames + 1)})
+            event = Event(
+                header=stamp(image.header.stamp_ns),
+                kind="invalid_image",
+                message=f"camera {image.camera!r}: {exc}",
+                values={"invalid_frames": float(state.invalid_frames + 1)},
+            )
             state = replace(state, invalid_frames=state.invalid_frames + 1)
             return state, [*_empty_results(image, dropped=False), event]
         result = self._detector.detect(grey, state.tracking_of(image.camera))
         state = state.with_tracking(image.camera, result.tracking)
-        estimates = estimate_object_poses(result.observations, self.tag_map, camera,
-                                          self.config.pose)
+        estimates = estimate_object_poses(
+            result.observations, self.tag_map, camera, self.config.pose
+        )
         state, unknown, events = self._count_unknown(state, result.observations, image)
         return state, [
             _tag_detections(image, result.observations, unknown),
@@ -184,9 +189,12 @@ class VisionComponent:
         count = state.unknown_detections + len(unknown)
         new = [i for i in ids if i not in state.unknown_ids]
         events: list[Message] = [
-            Event(header=stamp(image.header.stamp_ns), kind="unknown_tag",
-                  message=f"camera {image.camera!r}: tag {i} is not in the scenario's tag map",
-                  values={"tag_id": float(i), "unknown_detections": float(count)})
+            Event(
+                header=stamp(image.header.stamp_ns),
+                kind="unknown_tag",
+                message=f"camera {image.camera!r}: tag {i} is not in the scenario's tag map",
+                values={"tag_id": float(i), "unknown_detections": float(count)},
+            )
             for i in new
         ]
         known = tuple(sorted({*state.unknown_ids, *ids}))
@@ -212,8 +220,12 @@ def _tag_detections(
         )
         for o in observations
     )
-    return TagDetections(header=stamp(image.header.stamp_ns), camera=image.camera,
-                         detections=detections, unknown_ids=unknown)
+    return TagDetections(
+        header=stamp(image.header.stamp_ns),
+        camera=image.camera,
+        detections=detections,
+        unknown_ids=unknown,
+    )
 
 
 def _object_poses(image: CameraImage, estimates: tuple[ObjectPoseEstimate, ...]) -> ObjectPoses:
@@ -227,5 +239,6 @@ def _object_poses(image: CameraImage, estimates: tuple[ObjectPoseEstimate, ...])
         )
         for e in estimates
     )
-    return ObjectPoses(header=stamp(image.header.stamp_ns), camera=image.camera,
-                       frame=image.frame, objects=objects)
+    return ObjectPoses(
+        header=stamp(image.header.stamp_ns), camera=image.camera, frame=image.frame, objects=objects
+    )

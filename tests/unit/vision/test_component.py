@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import msgspec
 import numpy as np
 import pytest
 
@@ -29,21 +30,31 @@ PERIOD_NS = 100_000_000
 
 def _specs(object_name: str, extra: tuple[syn.TagSpec, ...] = ()) -> tuple[syn.TagSpec, ...]:
     tags = load_scenario(SCENARIO).tag_map().values()
-    return (*(syn.TagSpec(p.tag_id, p.size_m, np.array(p.T_object_tag))
-              for p in tags if p.object_name == object_name), *extra)
+    return (
+        *(
+            syn.TagSpec(p.tag_id, p.size_m, np.array(p.T_object_tag))
+            for p in tags
+            if p.object_name == object_name
+        ),
+        *extra,
+    )
 
 
 # The part 1 m ahead facing the camera; the drill's tag facing the camera 0.7 m ahead.
 T_CAM_PART = syn.facing_camera(1.0, (0.3, 1.0, 0.0), 0.25)
 _T_DRILL_TAG = np.array(load_scenario(SCENARIO).tag_map()[10].T_object_tag)
-T_CAM_DRILL = syn.facing_camera(0.7, (1.0, 0.2, 0.0), 0.3, (0.01, 0.0)) @ np.linalg.inv(_T_DRILL_TAG)
+_T_CAM_DRILL_TAG = syn.facing_camera(0.7, (1.0, 0.2, 0.0), 0.3, (0.01, 0.0))
+T_CAM_DRILL = _T_CAM_DRILL_TAG @ np.linalg.inv(_T_DRILL_TAG)
 STRANGER = syn.TagSpec(42, 0.05, syn.transform(np.eye(3), [0.0, 0.0, 0.0005]))
 
 
 def _render(objects, rng) -> np.ndarray:
     cam = syn.default_camera()
-    planes = [(syn.tag_planar_texture(t.tag_id, t.size_m), T @ t.T_object_tag)
-              for specs, T in objects for t in specs]
+    planes = [
+        (syn.tag_planar_texture(t.tag_id, t.size_m), T @ t.T_object_tag)
+        for specs, T in objects
+        for t in specs
+    ]
     scene = syn.Scene(syn.textured_background(cam, rng), tuple(planes))
     return syn.finish(syn.render(cam, scene, supersample=3), rng, 2.0, 0.4)
 
@@ -53,8 +64,11 @@ def grey_images() -> dict[str, np.ndarray]:
     rng = np.random.default_rng(7)
     both = [(_specs("part"), T_CAM_PART), (_specs("drill"), T_CAM_DRILL)]
     stranger = [(_specs("part", (STRANGER,)), T_CAM_PART)]
-    return {"both": _render(both, rng), "stranger": _render(stranger, rng),
-            "blank": syn.finish(syn.textured_background(syn.default_camera(), rng), rng, 2.0)}
+    return {
+        "both": _render(both, rng),
+        "stranger": _render(stranger, rng),
+        "blank": syn.finish(syn.textured_background(syn.default_camera(), rng), rng, 2.0),
+    }
 
 
 def _image(grey: np.ndarray | None, stamp_ns: int, *, rgb: bool = True) -> CameraImage:
@@ -65,10 +79,14 @@ def _image(grey: np.ndarray | None, stamp_ns: int, *, rgb: bool = True) -> Camer
         pixels = from_numpy(np.repeat(grey[:, :, None], 3, axis=2) if rgb else grey)
     return CameraImage(
         header=Header(stamp_ns=stamp_ns, seq=stamp_ns // PERIOD_NS, source="sim"),
-        camera="head", frame="xtion_rgb_optical_frame", encoding="rgb8" if rgb else "mono8",
-        width_px=cam.width_px, height_px=cam.height_px,
+        camera="head",
+        frame="xtion_rgb_optical_frame",
+        encoding="rgb8" if rgb else "mono8",
+        width_px=cam.width_px,
+        height_px=cam.height_px,
         intrinsics=CameraIntrinsics(K[0, 0], K[1, 1], K[0, 2], K[1, 2]),
-        pixels=pixels, dropped=grey is None,
+        pixels=pixels,
+        dropped=grey is None,
     )
 
 
@@ -99,9 +117,13 @@ def test_poses_found_and_stamped_with_the_image_stamp(component, grey_images) ->
     found = {o.name: o for o in poses.objects}
     assert set(found) == {"part", "drill"}
     assert found["part"].n_tags == 4 and found["drill"].tag_ids == (10,)
-    for name, T_true, tol_mm in (("part", T_CAM_PART, 3.0), ("drill", T_CAM_DRILL, 5.0)):
+    # four tags: sub-millimetre; one 4 cm tag at 0.7 m: a few mm and about a degree
+    for name, T_true, tol_mm, tol_deg in (
+        ("part", T_CAM_PART, 1.0, 0.2),
+        ("drill", T_CAM_DRILL, 5.0, 2.0),
+    ):
         pos_mm, rot_deg = syn.pose_error(found[name].T_camera_object.matrix(), T_true)
-        assert pos_mm < tol_mm and rot_deg < 1.0, (name, pos_mm, rot_deg)
+        assert pos_mm < tol_mm and rot_deg < tol_deg, (name, pos_mm, rot_deg)
     assert state.tracking_of("head") is not None and state.frames == 1
 
 
@@ -112,8 +134,9 @@ def test_mono8_images_give_the_same_result(component, grey_images) -> None:
 
 
 def test_blank_and_dropped_images_give_explicit_empty_results(component, grey_images) -> None:
-    state, (blank, dropped) = _run(component, [_image(grey_images["blank"], 0),
-                                               _image(None, PERIOD_NS)])
+    state, (blank, dropped) = _run(
+        component, [_image(grey_images["blank"], 0), _image(None, PERIOD_NS)]
+    )
     for out, was_dropped, stamp_ns in ((blank, False, 0), (dropped, True, PERIOD_NS)):
         (dets,), (poses,) = _of(out, TagDetections), _of(out, ObjectPoses)
         assert dets.detections == () and poses.objects == ()
@@ -139,22 +162,23 @@ def test_unknown_ids_are_listed_counted_and_reported_once(component, grey_images
 def test_an_unreadable_image_gives_an_event_and_empty_results(component, grey_images) -> None:
     image = _image(grey_images["both"], 0)
     bad = [
-        CameraImage(**{**{f: getattr(image, f) for f in image.__struct_fields__},
-                       "width_px": 320}),
-        CameraImage(**{**{f: getattr(image, f) for f in image.__struct_fields__},
-                       "intrinsics": CameraIntrinsics(-1.0, 500.0, 320.0, 240.0)}),
+        msgspec.structs.replace(image, width_px=320),
+        msgspec.structs.replace(image, intrinsics=CameraIntrinsics(-1.0, 500.0, 320.0, 240.0)),
+        msgspec.structs.replace(image, encoding="bgr16"),
     ]
     state, outs = _run(component, bad)
     for out in outs:
         assert _of(out, ObjectPoses)[0].objects == ()
         assert [e.kind for e in _of(out, Event)] == ["invalid_image"]
-    assert state.invalid_frames == 2
+    assert state.invalid_frames == 3
 
 
-def test_same_images_give_identical_bytes_and_tracking_is_used(component, grey_images) -> None:
-    images = [_image(grey_images[k], i * PERIOD_NS)
-              for i, k in enumerate(("both", "both", None, "both", "blank", "both"))
-              if k is not None] + [_image(None, 9 * PERIOD_NS)]
+def test_same_images_give_identical_bytes(component, grey_images) -> None:
+    images = [
+        _image(grey_images[k], i * PERIOD_NS)
+        for i, k in enumerate(("both", "both", None, "both", "blank", "both"))
+        if k is not None
+    ] + [_image(None, 9 * PERIOD_NS)]
     runs = []
     for _ in range(2):
         stepper = Stepper(component)
@@ -165,9 +189,7 @@ def test_same_images_give_identical_bytes_and_tracking_is_used(component, grey_i
             state = result.state
             payloads += [encode(m) for _, m in result.published]
         runs.append(payloads)
-        tracking = [state.tracking_of("head")]
-    assert runs[0] == runs[1]
-    assert tracking[0] is not None
+    assert len(runs[0]) == 2 * len(images) and runs[0] == runs[1]
 
 
 def test_roi_tracking_state_lives_in_the_component_state(component, grey_images) -> None:
@@ -177,8 +199,10 @@ def test_roi_tracking_state_lives_in_the_component_state(component, grey_images)
 
 
 def test_build_from_cli_config_and_bad_scenario() -> None:
-    built = build_component("components.vision.component:VisionComponent",
-                            {"scenario": SCENARIO, "detector": {"decimation": 1}})
+    built = build_component(
+        "components.vision.component:VisionComponent",
+        {"scenario": SCENARIO, "detector": {"decimation": 1}},
+    )
     validate_spec(built.spec)
     assert built.config.detector.decimation == 1
     with pytest.raises(ComponentError, match="no_such_file"):

@@ -1,0 +1,251 @@
+"""The simulator as a bus component: the SAPIEN `World` of a scenario, ticking at the control rate.
+
+Tick k (at ``k * control_period``): the inbox holds command(k-1) (barrier input, lag one
+tick); the world integrates it over one tick (``steps_per_tick`` physics steps), then the
+step publishes state(k). Tick 0 integrates nothing and publishes the initial state (and the
+sampled faults); a tick without a command applies the zero command.
+
+Determinism, not purity: the world lives in PhysX, which cannot be put into an encodable
+state. The `World` is kept on the component instance; everything else that matters (the
+tick count, counters) is in `SimState`. With the same seed and the same commands from tick
+0, outputs are byte-identical; steps must run in order from `initial_state` (replaying the
+sim means re-running it from tick 0), and a step out of order raises `SimError`.
+"""
+
+from __future__ import annotations
+
+import atexit
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from bus_schemas import (
+    CameraImage,
+    Event,
+    GripperCommand,
+    GroundTruth,
+    JointCommand,
+    JointState,
+    Message,
+    SampledFaults,
+)
+from components.robot_model import build_robot_model
+from components.runtime.contract import ComponentError, ComponentSpec, InputSpec, stamp
+from components.scenario import Scenario, ScenarioError, load_scenario
+from sim import bus_messages
+from sim.command_intake import CommandCheck, check_command
+from sim.errors import SimError
+from sim.ground_truth import ToolContact
+from sim.viewer import SceneViewer
+from sim.world import World
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Configuration of the simulator component.
+
+    Attributes:
+        scenario: Path of the scenario file.
+        publish_ground_truth_every: Publish `sim/ground_truth` every this many ticks (≥ 1).
+        image_width_px: Override of the camera width (reduced runs); the intrinsics follow.
+        image_height_px: Override of the camera height.
+        render: Mount and render the head camera (False: no `sim/image` output at all).
+        shader: Camera shader, ``minimal`` (8-bit, fast) or ``default``.
+        viewer: Open a SAPIEN viewer window (needs a display).
+    """
+
+    scenario: str
+    publish_ground_truth_every: int = 1
+    image_width_px: int | None = None
+    image_height_px: int | None = None
+    render: bool = True
+    shader: str = "minimal"
+    viewer: bool = False
+
+
+@dataclass(frozen=True)
+class SimState:
+    """Everything of the sim's state that is not in PhysX.
+
+    Attributes:
+        tick: Index of the next tick to run (the world is at tick ``tick - 1``).
+        rejected_commands: Commands rejected so far (bad names, length, values).
+        clipped_ticks: Ticks whose command was clipped to the velocity limits.
+        clipping: Whether the last tick's command was clipped (events mark the onset).
+        frames: Camera frames published (dropped ones included).
+        dropped_frames: Frames published as dropped.
+    """
+
+    tick: int = 0
+    rejected_commands: int = 0
+    clipped_ticks: int = 0
+    clipping: bool = False
+    frames: int = 0
+    dropped_frames: int = 0
+
+
+def _load(config: SimConfig) -> Scenario:
+    try:
+        scenario = load_scenario(Path(config.scenario))
+    except (ScenarioError, OSError) as exc:
+        raise ComponentError(f"sim: scenario {config.scenario!r}: {exc}") from None
+    if config.publish_ground_truth_every < 1:
+        raise ComponentError("sim: publish_ground_truth_every must be >= 1")
+    camera = scenario.camera
+    width = config.image_width_px or camera.width_px
+    height = config.image_height_px or camera.height_px
+    if width < 1 or height < 1:
+        raise ComponentError(f"sim: image size {width}x{height} must be positive")
+    camera = dataclasses.replace(camera, width_px=width, height_px=height)
+    return dataclasses.replace(scenario, camera=camera)
+
+
+class SimComponent:
+    """The simulated world on the bus (name ``sim``)."""
+
+    Config = SimConfig
+
+    def __init__(self, config: SimConfig) -> None:
+        """Load the scenario and the robot model; the world is built by `initial_state`."""
+        self.config = config
+        self.scenario = _load(config)
+        self.robot_model = build_robot_model(self.scenario.robot_spec())
+        timing, camera = self.scenario.timing, self.scenario.camera
+        self.period_ns = timing.control_period_ns
+        if camera.period_ns % self.period_ns:
+            raise ComponentError(
+                f"sim: camera period {camera.period_ns} ns is not a whole number of ticks"
+            )
+        outputs: dict[str, tuple[type, ...]] = {
+            "sim/joint_state": (JointState,),
+            "sim/ground_truth": (GroundTruth,),
+            "sim/faults": (SampledFaults,),
+            "sim/event": (Event,),
+        }
+        if config.render:
+            outputs["sim/image"] = (CameraImage,)
+        self.spec = ComponentSpec(
+            name="sim",
+            inputs={
+                "controller/command": InputSpec("barrier", self.period_ns, self.period_ns),
+                "controller/gripper": InputSpec("async"),
+            },
+            outputs=outputs,
+            period_ns=self.period_ns,
+        )
+        self.world: World | None = None
+        self._viewer: SceneViewer | None = None
+        self._world_tick = 0
+        atexit.register(self.close)  # the live runner has no stop hook: delete the assets
+
+    def initial_state(self, seed: int) -> SimState:
+        """Build a fresh world for `seed` (closing any previous one) at tick 0."""
+        self.close()
+        self.world = World(
+            self.scenario,
+            seed,
+            render=self.config.render,
+            shader=self.config.shader,
+            robot_model=self.robot_model,
+        )
+        if self.config.viewer:
+            self._viewer = SceneViewer(self.world.scene)
+        self._world_tick = 0
+        return SimState()
+
+    def close(self) -> None:
+        """Release the world (its scene and generated assets)."""
+        if self.world is not None:
+            self.world.close()
+        self.world, self._viewer = None, None
+
+    def _check_order(self, state: SimState, now_ns: int) -> World:
+        if self.world is None:
+            raise SimError("sim: step before initial_state")
+        if now_ns != state.tick * self.period_ns or state.tick != self._world_tick:
+            raise SimError(
+                f"sim: step for t={now_ns} ns with state at tick {state.tick} while the world "
+                f"is at tick {self._world_tick}: the sim is deterministic, not pure; run its "
+                "ticks in order from initial_state"
+            )
+        return self.world
+
+    def step(
+        self, state: SimState, inbox: Sequence[Message], now_ns: int
+    ) -> tuple[SimState, list[Message]]:
+        """Integrate command(k-1) over one tick (none at tick 0), publish state(k)."""
+        world = self._check_order(state, now_ns)
+        commands = [m for m in inbox if isinstance(m, JointCommand)]
+        outputs: list[Message] = [
+            _gripper_event(m, now_ns) for m in inbox if isinstance(m, GripperCommand)
+        ]
+        contacts: tuple[ToolContact, ...] = ()
+        if state.tick > 0:
+            check = check_command(
+                commands[-1] if commands else None,
+                tuple(world.robot.joint_names),
+                tuple(float(v) for v in world.robot.velocity_limit),
+                world.base_limits,
+            )
+            state, events = _account(state, check, now_ns)
+            outputs += events
+            world.command(check.velocities, check.base_linear_m_s, check.base_angular_rad_s)
+            contacts = world.step_tick(collect_contacts=True)
+        self._world_tick += 1
+        outputs.append(bus_messages.joint_state(world, now_ns))
+        if state.tick % self.config.publish_ground_truth_every == 0:
+            outputs.append(bus_messages.ground_truth(world, contacts, now_ns))
+        if state.tick == 0:
+            outputs.append(bus_messages.sampled_faults(world, now_ns))
+        if self.config.render and world.camera_due():
+            pixels = world.capture()
+            outputs.append(bus_messages.camera_image(world, pixels, now_ns))
+            state = replace(
+                state,
+                frames=state.frames + 1,
+                dropped_frames=state.dropped_frames + (pixels is None),
+            )
+        if self._viewer is not None:
+            self._viewer.tick()
+        return replace(state, tick=state.tick + 1), outputs
+
+
+def _account(state: SimState, check: CommandCheck, now_ns: int) -> tuple[SimState, list[Event]]:
+    """Count a rejected or clipped command; events for a rejection and a clipping onset."""
+    events = []
+    if check.rejected:
+        events.append(
+            Event(
+                header=stamp(now_ns),
+                kind="command_rejected",
+                message=f"controller/command rejected, zero command applied: {check.rejected}",
+            )
+        )
+        state = replace(state, rejected_commands=state.rejected_commands + 1)
+    clipping = bool(check.clipped)
+    if clipping and not state.clipping:
+        names = ", ".join(n for n, _ in check.clipped)
+        events.append(
+            Event(
+                header=stamp(now_ns),
+                kind="command_clipped",
+                message=f"command clipped to the velocity limits: {names}",
+                values=dict(check.clipped),
+            )
+        )
+    return replace(
+        state, clipping=clipping, clipped_ticks=state.clipped_ticks + clipping
+    ), events
+
+
+def _gripper_event(command: GripperCommand, now_ns: int) -> Event:
+    action = "close" if command.close else "open"
+    return Event(
+        header=stamp(now_ns),
+        kind="gripper_ignored",
+        message=(
+            f"gripper {command.gripper!r} {action} on {command.handle!r} ignored: attach/detach "
+            "is not simulated yet (the tool is held rigidly)"
+        ),
+    )
