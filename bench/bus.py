@@ -18,6 +18,7 @@ import timeit
 from pathlib import Path
 
 import numpy as np
+import zenoh
 
 import bus_schemas as bs
 from components.recorder.reader import McapLog
@@ -74,7 +75,12 @@ def bench_tick_round_trip(runs: int, ticks: int) -> float:
 
 
 def bench_recorder(n: int, payload: bytes, topic: str) -> tuple[float, int]:
-    """Publish n payloads to a real recorder process; (messages/s until closed, recorded)."""
+    """Publish n payloads as fast as possible to a real recorder process.
+
+    Returns (messages/s written, messages recorded). The rate is measured on the recording's
+    own log times (when the recorder wrote each message), so the recorder's start-up and its
+    quiet period at stop do not count; zero drops means all n are in the file.
+    """
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     run_id = f"b{secrets.token_hex(3)}"
     with tempfile.TemporaryDirectory() as tmp:
@@ -82,32 +88,24 @@ def bench_recorder(n: int, payload: bytes, topic: str) -> tuple[float, int]:
         router = Bus(BusConfig(run_id=run_id, mode="router", listen=(endpoint,)))
         seen = []
         router.watch_alive(lambda c, alive: seen.append((c, alive)))
-        rec = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "components.recorder",
-                "--run-id",
-                run_id,
-                "--out",
-                str(out),
-                "--connect",
-                endpoint,
-            ],
-            stderr=subprocess.DEVNULL,
-        )
+        cmd = [sys.executable, "-m", "components.recorder", "--run-id", run_id, "--out", str(out),
+               "--connect", endpoint]  # fmt: skip
+        rec = subprocess.Popen(cmd, stderr=subprocess.DEVNULL)
         while ("recorder", True) not in seen:
             time.sleep(0.01)
-        publish = router.publisher(topic)
-        started = time.perf_counter()
+        # A bulk producer: batched, not express (an express put flushes one TCP write per
+        # message and caps the *publisher* at ~25,000 msg/s here; we measure the recorder).
+        publisher = router.session.declare_publisher(
+            router.cfg.key(topic), congestion_control=zenoh.CongestionControl.BLOCK, express=False
+        )
         for _ in range(n):
-            publish(payload)
+            publisher.put(payload)
         rec.terminate()
         rec.wait()
-        elapsed = time.perf_counter() - started
         router.close()
-        recorded = sum(1 for _ in McapLog(out).iter_messages())
-    return n / elapsed, recorded
+        times = [m.log_time_ns for m in McapLog(out).iter_messages()]
+    rate = (len(times) - 1) / ((times[-1] - times[0]) * 1e-9) if len(times) > 1 else 0.0
+    return rate, len(times)
 
 
 def main() -> None:

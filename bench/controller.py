@@ -7,7 +7,13 @@ Prints median and p99 tick times over N ticks x R runs for
   * a plain numpy pseudo-inverse null-space cascade of the same levels (no bounds),
 and the ratios. Goal (issue): median <= 150 us, p99 <= 500 us.
 
+Then the whole controller COMPONENT's `step` (deburring scenario, 200 Hz, on an approach part
+of a hand-made plan, closed loop on the kinematic model, base odometry 5 cm off, a vision
+result every 20 ticks): the step call itself with an already-decoded inbox (no bus, no codec):
+plan evaluation, q from the joint state, the measured pose, the QP, limits, messages.
+
     python bench/controller.py [--ticks 2000] [--runs 5]
+    OPENBLAS_NUM_THREADS=2 python bench/controller.py   # to see what BLAS threads do
 """
 
 from __future__ import annotations
@@ -25,6 +31,17 @@ import time
 import numpy as np
 import pinocchio as pin
 
+from bus_schemas import (
+    Header,
+    JointState,
+    ObjectPose,
+    ObjectPoses,
+    Plan,
+    PlanPart,
+    Pose,
+    Pose2D,
+    SegmentActivation,
+)
 from components.controller import (
     ControllerConfig,
     HqpConfig,
@@ -34,7 +51,10 @@ from components.controller import (
     TaskController,
     build_controller,
 )
+from components.controller.component import ControllerComponent
+from components.controller.component_config import ControllerComponentConfig
 from components.robot_model import ExtraFrame, RobotModel, build_robot_model, tiago_spec
+from components.trajectory import Trajectory, trajectory_to_msg
 
 DT_NS = 2_000_000  # 500 Hz
 FOLDED = np.array([0.15, 0.2, -1.34, -0.2, 1.94, -1.57, 1.1, 0.0, 0.0, -0.3])  # inside the limits
@@ -98,6 +118,89 @@ def _pinv_tick(controller: TaskController, q: np.ndarray, reference: Reference) 
     return controller.space.to_velocity(u)
 
 
+SCENARIO = "scenarios/deburring.toml"
+BASE = (1.221, 0.233, 0.0)  # the scenario's pre_drill posture faces hole h4 from here
+
+
+def _component_plan(c: ControllerComponent) -> Plan:
+    """10 s on the pre_drill posture with the arm sweeping; one approach part to hole h4."""
+    robot = c.robot
+    times = np.linspace(0.0, 10.0, 41)
+    arm = np.r_[0.0, np.ones(7), 0.0, 0.0] * 0.05
+    joints = np.array(c.scenario.robot.posture("pre_drill")) + np.sin(times)[:, None] * arm
+    q = np.stack([robot.compose_q(BASE, j) for j in joints])
+    v = np.zeros((len(times), robot.model.nv))
+    v[:, 3:] = np.cos(times)[:, None] * arm
+    part = PlanPart(0.0, 10.0, "approach", "approach", "drill_tip", "part/h4", "part")
+    return Plan(
+        header=Header(0, 0, "planner"),
+        request_id=1,
+        parts=(part,),
+        trajectory=trajectory_to_msg(Trajectory(times, q, v), robot.spec.actuated_joints),
+    )
+
+
+def _seen(c: ControllerComponent, q: np.ndarray, stamp_ns: int) -> ObjectPoses:
+    data = c.robot.model.createData()
+    pin.framesForwardKinematics(c.robot.model, data, q)
+    T_cam_world = np.linalg.inv(
+        data.oMf[c.robot.model.getFrameId(c.scenario.camera.frame)].homogeneous
+    )
+    T_world_tool = data.oMf[c.robot.model.getFrameId(c.scenario.tool.name)].homogeneous
+    objects = tuple(
+        ObjectPose(name, Pose.from_matrix(T_cam_world @ T), 0.1, 1)
+        for name, T in (("part", c.scenario.part.pose.matrix()), ("drill", T_world_tool))
+    )
+    return ObjectPoses(Header(stamp_ns, 0, "vision"), "head", "optical", objects)
+
+
+def _component_run(c: ControllerComponent, plan: Plan, ticks: int) -> list[float]:
+    """Closed loop: the true q integrates the command; the inbox is what the barrier gives."""
+    robot, period = c.robot, c.spec.period_ns
+    latency = c.config.vision_latency_ns
+    q = c.robot.compose_q(BASE, c.scenario.robot.posture("pre_drill"))
+    q = pin.integrate(robot.model, q, np.full(robot.model.nv, 0.01))
+    state, times, qs = c.initial_state(0), [], {}
+    for k in range(ticks):
+        now = k * period
+        qs[now] = q
+        root, joints = robot.split_q(q)
+        js = JointState(
+            Header(now, k, "sim"),
+            robot.spec.actuated_joints,
+            tuple(joints.tolist()),
+            (0.0,) * len(joints),
+            Pose2D(root[0] + 0.05, root[1], root[2]),
+        )
+        inbox: list = [plan] if k == 0 else []
+        inbox += [js, SegmentActivation(Header(now, k, "fsm"), 0, "approach", now * 1e-9)]
+        image = now - latency
+        if image >= 0 and image % c.scenario.camera.period_ns == 0:
+            inbox.append(_seen(c, qs[image], image))
+        start = time.perf_counter_ns()
+        state, out = c.step(state, inbox, now)
+        times.append((time.perf_counter_ns() - start) * 1e-3)
+        command = out[0]
+        u = np.array(command.velocities_rad_s)
+        v = np.r_[command.base_linear_m_s, 0.0, command.base_angular_rad_s, u]
+        q = pin.integrate(robot.model, q, v * period * 1e-9)
+    return times
+
+
+def _bench_component(ticks: int, runs: int) -> None:
+    c = ControllerComponent(ControllerComponentConfig(scenario=SCENARIO))
+    plan = _component_plan(c)
+    _component_run(c, plan, 200)  # warm-up
+    samples = [t for _ in range(runs) for t in _component_run(c, plan, ticks)]
+    median, p99 = _stats(samples)
+    period_us = c.spec.period_ns * 1e-3
+    print(
+        f"component step: median {median:7.1f} us   p99 {p99:7.1f} us   ({runs} runs x "
+        f"{ticks} ticks at {1e6 / period_us:.0f} Hz: {100 * median / period_us:.1f} % of a tick)"
+        f"   OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}"
+    )
+
+
 def _stats(samples: list[float]) -> tuple[float, float]:
     ordered = sorted(samples)
     return statistics.median(ordered), ordered[int(0.99 * (len(ordered) - 1))]
@@ -135,6 +238,7 @@ def main() -> None:
     median, p99 = results["hqp auto"]
     verdict = "met" if median <= 150.0 and p99 <= 500.0 else "NOT met"
     print(f"goal (median <= 150 us, p99 <= 500 us) for hqp auto: {verdict}")
+    _bench_component(args.ticks, args.runs)
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 Commands:
     demo                  the smallest real run (recorder + two components), then `info`
     info RUN.mcap         what a recording holds: channels, schemas, counts, time span, gaps
+    view RUN.mcap         show a recording in Rerun (--save RUN.rrd, --no-images, --image-every N)
     replay RUN.mcap --swap C [--out NEW.mcap] [--set k=v] [--atol X] [--live]
                           re-run one component against a recording, report the first divergence
 """
@@ -35,6 +36,9 @@ def _parser() -> argparse.ArgumentParser:
     launch.add_argument("--timeout", type=float, default=3600.0, help="wall-clock bound (s)")
     info = sub.add_parser("info", help="describe a recording")
     info.add_argument("recording", type=Path)
+    from orchestrator.view_cli import add_view_parser
+
+    add_view_parser(sub)
     from orchestrator.replay_cli import add_replay_parser
 
     add_replay_parser(sub)
@@ -82,6 +86,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: {exc}", file=sys.stderr)
             return 2
         return 0
+    if args.command == "view":
+        from orchestrator.view_cli import run_view
+
+        return run_view(args)
     return 2
 
 

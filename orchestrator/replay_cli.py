@@ -45,6 +45,6 @@ def add_replay_parser(sub: object) -> None:
     p.add_argument("--swap", required=True, help="process name of the component to re-run")
     p.add_argument("--out", type=Path, default=None, help="write the replayed recording here")
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a config value (JSON; dotted keys for nested tables)")  # fmt: skip
+                   help="override a config value (JSON, dotted keys)")  # fmt: skip
     p.add_argument("--atol", type=float, default=0.0, help="absolute tolerance for floats")
     p.add_argument("--live", action="store_true", help="run the component as a real process")

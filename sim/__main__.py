@@ -37,7 +37,7 @@ def _snapshot(argv: list[str]) -> int:
 
     scenario = load_scenario(args.scenario)
     base = PlanarPose(args.base[0], args.base[1], math.radians(args.base[2])) if args.base else None
-    image = render_snapshot(scenario, args.seed, args.posture, base)
+    image = render_snapshot(scenario, component_seed(args.seed, "sim"), args.posture, base)
     write_snapshot(image, args.out)
     print(f"wrote {args.out} (left: head camera, right: overview)")
     return 0

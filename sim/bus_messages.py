@@ -119,7 +119,9 @@ def sampled_faults(world: World, now_ns: int) -> SampledFaults:
     return SampledFaults(
         header=stamp(now_ns),
         base_offset=Pose2D(
-            x_m=float(f.base_offset[0]), y_m=float(f.base_offset[1]), yaw_rad=float(f.base_offset[2])
+            x_m=float(f.base_offset[0]),
+            y_m=float(f.base_offset[1]),
+            yaw_rad=float(f.base_offset[2]),
         ),
         tool_offset=Pose.from_matrix(np.array(f.T_tool_offset)),
         encoder_offsets_rad=_floats(f.encoder_offsets),
@@ -127,9 +129,7 @@ def sampled_faults(world: World, now_ns: int) -> SampledFaults:
     )
 
 
-def camera_image(
-    world: World, pixels: npt.NDArray[np.uint8] | None, now_ns: int
-) -> CameraImage:
+def camera_image(world: World, pixels: npt.NDArray[np.uint8] | None, now_ns: int) -> CameraImage:
     """A head-camera frame with the REPORTED intrinsics; `pixels` None: an explicit drop."""
     c = world.scenario.camera
     fx, fy, cx, cy = world.reported_intrinsics()

@@ -42,9 +42,7 @@ def zero_command(n_joints: int, rejected: str = "") -> CommandCheck:
 
 def _problem(command: JointCommand, names: tuple[str, ...]) -> str:
     if len(command.names) != len(command.velocities_rad_s):
-        return (
-            f"{len(command.names)} joint names but {len(command.velocities_rad_s)} velocities"
-        )
+        return f"{len(command.names)} joint names but {len(command.velocities_rad_s)} velocities"
     if len(set(command.names)) != len(command.names):
         return f"repeated joint names in {list(command.names)}"
     if set(command.names) != set(names):

@@ -234,9 +234,7 @@ def _account(state: SimState, check: CommandCheck, now_ns: int) -> tuple[SimStat
                 values=dict(check.clipped),
             )
         )
-    return replace(
-        state, clipping=clipping, clipped_ticks=state.clipped_ticks + clipping
-    ), events
+    return replace(state, clipping=clipping, clipped_ticks=state.clipped_ticks + clipping), events
 
 
 def _gripper_event(command: GripperCommand, now_ns: int) -> Event:

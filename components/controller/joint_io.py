@@ -9,8 +9,8 @@ import numpy.typing as npt
 
 from bus_schemas import JointCommand, JointState
 from components.controller.control_space import ControlSpace
-from components.runtime.contract import stamp
 from components.robot_model import RobotModel
+from components.runtime.contract import stamp
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -45,8 +45,9 @@ class JointLayout:
         if missing:
             return None, f"joint state lacks actuated joints {missing}"
         odometry = joint_state.base_odometry
-        root = (0.0, 0.0, 0.0) if odometry is None else (odometry.x_m, odometry.y_m,
-                                                          odometry.yaw_rad)
+        root = (
+            (0.0, 0.0, 0.0) if odometry is None else (odometry.x_m, odometry.y_m, odometry.yaw_rad)
+        )
         values = [*root, *(position[n] for n in self.joint_names)]
         if not all(math.isfinite(x) for x in values):
             return None, "joint state has non-finite values"
@@ -60,8 +61,9 @@ class JointLayout:
         Joints of `names` the model does not actuate get a zero velocity.
         """
         if u is None:
-            return JointCommand(header=stamp(now_ns), names=names,
-                                velocities_rad_s=(0.0,) * len(names))
+            return JointCommand(
+                header=stamp(now_ns), names=names, velocities_rad_s=(0.0,) * len(names)
+            )
         joints = dict(zip(self.joint_names, u[self._joint_u].tolist(), strict=True))
         base = u[self._base_u].tolist()
         return JointCommand(

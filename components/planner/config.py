@@ -16,6 +16,7 @@ class PlannerConfig:
         fixed_base_samples: Pre-grasp samples tried with the base where it is.
         free_base_samples: Pre-grasp samples tried with a new base pose (then a base motion).
         max_motion_checks: Validity checks allowed to one OMPL query (the effort bound).
+        max_simplify_checks: Validity checks allowed to the simplification of its path.
         arm_resolution_rad: Joint-space step between validity checks of arm motions.
         base_resolution_m: Step between validity checks of base motions (SE(2) distance).
         turning_radius_m: Reeds–Shepp turning radius of base motions.
@@ -38,6 +39,7 @@ class PlannerConfig:
     fixed_base_samples: int = 40
     free_base_samples: int = 120
     max_motion_checks: int = 30000
+    max_simplify_checks: int = 1500
     arm_resolution_rad: float = 0.02
     base_resolution_m: float = 0.02
     turning_radius_m: float = 0.1

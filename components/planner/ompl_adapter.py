@@ -1,5 +1,8 @@
 """OMPL inside a leaf: RRT-Connect for the arm (base fixed), Reeds–Shepp for the base.
 
+The base tries the direct Reeds–Shepp curve before RRT-Connect; the arm's cheaper
+attempts (straight segment, via postures) are in `arm_motion.py`.
+
 Deterministic: `ompl.util.RNG.setSeed` is called before each planner is made (checked: the
 same seed gives the same path bit for bit, also within one process), the planners are
 single-threaded and stop on a count of validity checks, never on time.
@@ -29,28 +32,16 @@ class _Counter:
         self.n = 0
 
 
-def segment_valid(
-    problem: PlanningProblem, q0: npt.NDArray[np.float64], q1: npt.NDArray[np.float64], mode: str
-) -> bool:
-    """Straight joint-space segment valid at the arm resolution (ends included)."""
-    delta = pin.difference(problem.model, q0, q1)
-    steps = max(1, int(np.ceil(np.max(np.abs(delta)) / problem.config.arm_resolution_rad)))
-    return all(
-        problem.checker.is_valid(pin.integrate(problem.model, q0, (k / steps) * delta), mode)  # type: ignore[arg-type]
-        for k in range(steps + 1)
-    )
-
-
-def _solve(ss: og.SimpleSetup, counter: _Counter, budget: int) -> bool:
+def _solve(ss: og.SimpleSetup, counter: _Counter, budget: int, simplify: int) -> bool:
     status = ss.solve(ob.PlannerTerminationCondition(lambda: counter.n > budget))
     if str(status) != "Exact solution":
         return False
-    limit = counter.n + budget // 4
+    limit = counter.n + simplify
     ss.simplifySolution(ob.PlannerTerminationCondition(lambda: counter.n > limit))
     return True
 
 
-def plan_arm(
+def rrt_arm(
     problem: PlanningProblem,
     q_from: npt.NDArray[np.float64],
     q_to: npt.NDArray[np.float64],
@@ -58,11 +49,10 @@ def plan_arm(
 ) -> npt.NDArray[np.float64] | None:
     """Collision-free arm path (base fixed) from `q_from` to `q_to`, as waypoints (n, nq).
 
-    The straight segment is tried first; otherwise RRT-Connect in the space of the
-    actuated joints, then OMPL's simplifier. None when the effort bound is reached.
+    RRT-Connect in the space of the actuated joints, then OMPL's simplifier, each bounded
+    by a count of validity checks. None when the effort bound is reached.
     """
-    if segment_valid(problem, q_from, q_to, "arm"):
-        return np.array([q_from, q_to])
+    cfg = problem.config
     idx = problem.arm_q
     lo, hi = problem.model.lowerPositionLimit[idx], problem.model.upperPositionLimit[idx]
     space = ob.RealVectorStateSpace(len(idx))
@@ -90,7 +80,7 @@ def plan_arm(
         start[i], goal[i] = float(q_from[k]), float(q_to[k])
     ss.setStartAndGoalStates(start, goal)
     ss.setPlanner(og.RRTConnect(ss.getSpaceInformation()))
-    if not _solve(ss, counter, problem.config.max_motion_checks):
+    if not _solve(ss, counter, cfg.max_motion_checks, cfg.max_simplify_checks):
         return None
     path = ss.getSolutionPath()
     out = np.repeat(q_from[None], path.getStateCount(), axis=0)
@@ -142,10 +132,15 @@ def plan_base(
         st.setY(float(q[1]))
         st.setYaw(float(np.arctan2(q[3], q[2])))
     ss.setStartAndGoalStates(start, goal)
-    ss.setPlanner(og.RRTConnect(ss.getSpaceInformation()))
-    if not _solve(ss, counter, cfg.max_motion_checks):
+    si = ss.getSpaceInformation()
+    ss.setPlanner(og.RRTConnect(si))
+    ss.setup()
+    if si.checkMotion(start, goal):  # the direct Reeds–Shepp curve
+        path = og.PathGeometric(si, start, goal)
+    elif _solve(ss, counter, cfg.max_motion_checks, cfg.max_simplify_checks):
+        path = ss.getSolutionPath()
+    else:
         return None
-    path = ss.getSolutionPath()
     length = sum(
         space.distance(path.getState(i), path.getState(i + 1))
         for i in range(path.getStateCount() - 1)

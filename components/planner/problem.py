@@ -61,6 +61,8 @@ class PlanningProblem:
         bounds: Joint position limits.
         q_start: (nq,) start configuration (arm folded).
         home: (n_actuated,) folded posture, actuated-joint order.
+        postures: The scenario's other named postures (name, (n_actuated,)), in file order:
+            seeds of pre-grasp projections and via points of arm motions.
         gripper: Graph name of the gripper (the tool tip).
         gripper_frame_id: Its frame id.
         handles: Handles to visit, in task order.
@@ -79,6 +81,7 @@ class PlanningProblem:
     bounds: JointBounds
     q_start: npt.NDArray[np.float64]
     home: npt.NDArray[np.float64]
+    postures: tuple[tuple[str, npt.NDArray[np.float64]], ...]
     gripper: str
     gripper_frame_id: int
     handles: tuple[HandleFrame, ...]

@@ -11,6 +11,7 @@ from components.planner.approach import ApproachLine, compute_approach
 from components.planner.constraints import ConstraintSet, LookAtConstraint, pregrasp_constraint
 from components.planner.problem import HandleFrame, PlanningProblem
 from components.planner.projector import project
+from components.planner.seeds import out_of_reach, pregrasp_seed
 
 # Stages a sample goes through; a failure reports the furthest stage reached.
 STAGES = ("out_of_reach", "not_visible", "in_collision", "approach_blocked")
@@ -48,28 +49,6 @@ def tags_visible(problem: PlanningProblem, q: npt.NDArray[np.float64]) -> bool:
     return True
 
 
-def _seed(
-    problem: PlanningProblem,
-    handle: HandleFrame,
-    q: npt.NDArray[np.float64],
-    rng: np.random.Generator,
-    free_base: bool,
-) -> npt.NDArray[np.float64]:
-    q = q.copy()
-    idx = problem.arm_q[:8]  # torso + arm (the head is solved by the look-at)
-    lo, hi = problem.model.lowerPositionLimit[idx], problem.model.upperPositionLimit[idx]
-    q[idx] = rng.uniform(lo, hi)
-    if free_base:
-        T = problem.model.frames[handle.frame_id].placement
-        axis = T.rotation[:2, 2] / max(np.linalg.norm(T.rotation[:2, 2]), 1e-9)
-        r = rng.uniform(*problem.config.base_distance_m)
-        lateral = rng.uniform(-0.35, 0.35)
-        xy = T.translation[:2] - r * axis + lateral * np.array([-axis[1], axis[0]])
-        yaw = np.arctan2(axis[1], axis[0]) + rng.uniform(-0.8, 0.8)
-        q[:4] = (xy[0], xy[1], np.cos(yaw), np.sin(yaw))
-    return q
-
-
 def sample_pregrasp(
     problem: PlanningProblem,
     handle: HandleFrame,
@@ -78,13 +57,15 @@ def sample_pregrasp(
     free_base: bool,
     attempts: int,
 ) -> SampleOutcome:
-    """Try `attempts` seeds; return the first pre-grasp passing every stage.
+    """Try `attempts` seeds (see `seeds.py`); return the first pre-grasp passing every stage.
 
     Stages: the pre-grasp pose projects (torso + arm, and the base when `free_base`), the
     head's look-at at the tags' centre projects and every tag is in the image, the
     configuration is collision-free (and the folded arm at that base for a new base), and
     the approach line projects and is collision-free.
     """
+    if not free_base and out_of_reach(problem, handle, q_current):
+        return SampleOutcome(None, STAGES[0])
     model = problem.model
     pre = ConstraintSet(
         model,
@@ -102,12 +83,12 @@ def sample_pregrasp(
     look = ConstraintSet(
         model, (LookAtConstraint("look", problem.camera.frame_id, problem.look_target_frame_id),)
     )
-    body = problem.arm_v[:8] if not free_base else np.r_[np.arange(3), problem.arm_v[:8]]
+    body = {False: problem.arm_v[:8], True: np.r_[np.arange(3), problem.arm_v[:8]]}
     head = problem.arm_v[8:]
     best = 0
-    for _ in range(attempts):
-        q0 = _seed(problem, handle, q_current, rng, free_base)
-        first = project(pre, q0, body, problem.bounds, problem.config.projector)
+    for attempt in range(attempts):
+        seed = pregrasp_seed(problem, handle, q_current, rng, free_base, attempt, attempts)
+        first = project(pre, seed.q, body[seed.move_base], problem.bounds, problem.config.projector)
         if not first.converged:
             continue
         best = max(best, 1)

@@ -173,6 +173,11 @@ def build_problem(scenario: Scenario, config: PlannerConfig = DEFAULT_CONFIG) ->
         bounds=JointBounds.from_model(model),
         q_start=q_start,
         home=np.array(scenario.robot.home),
+        postures=tuple(
+            (name, np.array(scenario.robot.posture(name)))
+            for name, _ in scenario.robot.postures
+            if name != "home"
+        ),
         gripper=scenario.tool.tip_frame,
         gripper_frame_id=int(model.getFrameId(scenario.tool.tip_frame)),
         handles=tuple(handles),

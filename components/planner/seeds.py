@@ -11,6 +11,8 @@ motions between neighbouring holes stay short.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
@@ -20,6 +22,13 @@ from components.planner.problem import HandleFrame, PlanningProblem
 _NOISE_RAD = 0.15  # joint noise of the perturbed seeds, rad (m for the torso)
 _NOISE_BASE_M = 0.05
 _NOISE_YAW_RAD = 0.1
+
+
+class Seed(NamedTuple):
+    """A seed configuration and whether the projection may move the base from it."""
+
+    q: npt.NDArray[np.float64]
+    move_base: bool
 
 
 def _torso_arm(problem: PlanningProblem) -> npt.NDArray[np.int64]:
@@ -37,13 +46,21 @@ def nominal_postures(
     return [current, *named]
 
 
+def _mid_approach(problem: PlanningProblem, handle: HandleFrame) -> npt.NDArray[np.float64]:
+    T_wh = problem.model.frames[handle.frame_id].placement
+    return T_wh.translation - 0.5 * handle.pregrasp_distance_m * T_wh.rotation[:, 2]
+
+
 def nominal_base(
     problem: PlanningProblem, handle: HandleFrame, posture: npt.NDArray[np.float64]
 ) -> tuple[float, float, float]:
-    """Base pose (x m, y m, yaw rad) putting the gripper of `posture` on the pre-grasp.
+    """Base pose (x m, y m, yaw rad) from which `posture` serves `handle` and the next ones.
 
-    The gripper's approach axis is aligned with the handle's in the horizontal plane; the
-    height is left to the torso (the projection fixes the rest).
+    The posture's gripper is placed at the centroid of the mid-approach points (half-way
+    between pre-grasp and grasp) of `handle` and of the handles visited after it, so one
+    base pose serves them all when they are close together; its approach axis is aligned
+    with `handle`'s in the horizontal plane; the height is left to the torso (the
+    projection fixes the rest).
     """
     q = problem.q_start.copy()
     q[:4] = (0.0, 0.0, 1.0, 0.0)
@@ -52,14 +69,15 @@ def nominal_base(
     pin.framesForwardKinematics(problem.model, data, q)
     T_bg = data.oMf[problem.gripper_frame_id]
     T_wh = problem.model.frames[handle.frame_id].placement
-    p_pre = T_wh.translation - handle.pregrasp_distance_m * T_wh.rotation[:, 2]
+    rest = problem.handles[problem.handles.index(handle) :]
+    target = np.mean([_mid_approach(problem, h) for h in rest], axis=0)
     yaw = float(
         np.arctan2(T_wh.rotation[1, 2], T_wh.rotation[0, 2])
         - np.arctan2(T_bg.rotation[1, 2], T_bg.rotation[0, 2])
     )
     c, s = np.cos(yaw), np.sin(yaw)
     g = T_bg.translation
-    return float(p_pre[0] - (c * g[0] - s * g[1])), float(p_pre[1] - (s * g[0] + c * g[1])), yaw
+    return float(target[0] - (c * g[0] - s * g[1])), float(target[1] - (s * g[0] + c * g[1])), yaw
 
 
 def _uniform(
@@ -70,7 +88,8 @@ def _uniform(
     free_base: bool,
 ) -> npt.NDArray[np.float64]:
     idx = _torso_arm(problem)
-    q[idx] = rng.uniform(problem.model.lowerPositionLimit[idx], problem.model.upperPositionLimit[idx])
+    lo, hi = problem.model.lowerPositionLimit[idx], problem.model.upperPositionLimit[idx]
+    q[idx] = rng.uniform(lo, hi)
     if free_base:
         T = problem.model.frames[handle.frame_id].placement
         axis = T.rotation[:2, 2] / max(np.linalg.norm(T.rotation[:2, 2]), 1e-9)
@@ -90,8 +109,11 @@ def pregrasp_seed(
     free_base: bool,
     attempt: int,
     attempts: int,
-) -> npt.NDArray[np.float64]:
+) -> Seed:
     """The seed of attempt `attempt` (0-based) out of `attempts` (see the module docstring).
+
+    With `free_base`, seeds from a named posture come with their nominal base pose, which
+    the projection keeps (`Seed.move_base` False); uniformly random seeds let it move.
 
     Args:
         problem: The planning problem.
@@ -103,12 +125,12 @@ def pregrasp_seed(
         attempts: Number of attempts in the series.
 
     Returns:
-        (nq,) seed configuration.
+        The seed.
     """
     q = q_current.copy()
     nominals = nominal_postures(problem, q_current, free_base)
     if not nominals or attempt >= max(len(nominals), attempts // 2):
-        return _uniform(problem, handle, q, rng, free_base)
+        return Seed(_uniform(problem, handle, q, rng, free_base), free_base)
     posture = nominals[attempt % len(nominals)]
     q[problem.arm_q] = posture
     idx = _torso_arm(problem)
@@ -122,14 +144,12 @@ def pregrasp_seed(
             x, y = x + rng.normal(0.0, _NOISE_BASE_M), y + rng.normal(0.0, _NOISE_BASE_M)
             yaw += rng.normal(0.0, _NOISE_YAW_RAD)
         q[:4] = (x, y, np.cos(yaw), np.sin(yaw))
-    return q
+    return Seed(q, False)
 
 
 def reach_bound_m(problem: PlanningProblem) -> float:
     """Upper bound of the distance from the first arm joint to the gripper, in metres."""
     model = problem.model
-    first = model.joints[int(np.flatnonzero(problem.bounds.q_index == problem.arm_q[1])[0])]
-    del first
     arm_joint = _first_arm_joint(problem)
     frame = model.frames[problem.gripper_frame_id]
     total, joint = float(np.linalg.norm(frame.placement.translation)), frame.parentJoint

@@ -17,6 +17,7 @@ import msgspec
 from mcap.writer import CompressionType, Writer
 
 from bus_schemas import Header, json_schema
+from components.recorder.fast_chunk import install_fast_chunk_builder
 from components.recorder.sequence_audit import SequenceAudit
 
 PROFILE = "mm-msgpack"
@@ -51,6 +52,7 @@ class RecordingWriter:
             "none": CompressionType.NONE,
         }
         self._writer = Writer(self._file, chunk_size=chunk_size, compression=kind[compression])
+        install_fast_chunk_builder(self._writer)
         self._writer.start(profile=PROFILE, library="mobile-manip recorder")
         self._writer.add_metadata("run", dict(metadata))
         self._schemas: dict[str, int] = {}

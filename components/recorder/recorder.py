@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import logging
-import queue
 import signal
 import threading
 import time
@@ -12,10 +11,12 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from components.recorder.mcap_writer import RecordingWriter
-from components.runtime.bus import Bus, BusConfig
+from components.runtime.bus import Bus, BusConfig, SampleQueue
 
 log = logging.getLogger(__name__)
 NAME = "recorder"
+QUIET_S = 0.3
+MAX_DRAIN_S = 5.0
 
 
 class Recorder:
@@ -25,14 +26,10 @@ class Recorder:
         self.bus_config = bus_config
         self.out = out
         self.metadata = dict(metadata)
-        self._samples: queue.SimpleQueue[tuple[str, bytes, int]] = queue.SimpleQueue()
         self._stop = threading.Event()
 
     def request_stop(self, *_: object) -> None:
         self._stop.set()
-
-    def _on_sample(self, topic: str, payload: bytes) -> None:
-        self._samples.put((topic, payload, time.time_ns()))
 
     def run(self) -> int:
         signal.signal(signal.SIGTERM, self.request_stop)
@@ -41,15 +38,15 @@ class Recorder:
         writer = RecordingWriter(self.out, metadata=self.metadata)
         bus = Bus(self.bus_config)
         try:
-            bus.subscribe("**", self._on_sample)
+            samples = bus.subscribe_queue("**")
             bus.declare_alive(NAME)
             while not self._stop.is_set():
-                self._drain(writer, timeout=0.02)
+                if not self._drain(writer, samples):
+                    time.sleep(0.0005)
                 writer.maybe_flush()
-            self._drain(writer, timeout=0.0)
+            self._drain_until_quiet(writer, samples)
         finally:
             bus.close()
-            self._drain(writer, timeout=0.0)
             counts = {
                 "counts": dict(writer.audit.counts),
                 "missing": writer.audit.total_gaps(),
@@ -59,14 +56,24 @@ class Recorder:
         log.info("recording %s closed\n%s", self.out, writer.audit.report())
         return 0
 
-    def _drain(self, writer: RecordingWriter, timeout: float) -> None:
-        try:
-            item = self._samples.get(timeout=timeout) if timeout > 0 else self._samples.get_nowait()
-        except queue.Empty:
-            return
-        while True:
-            writer.write(*item)
-            try:
-                item = self._samples.get_nowait()
-            except queue.Empty:
-                return
+    def _drain(self, writer: RecordingWriter, samples: SampleQueue, limit: int = 10_000) -> int:
+        """Write what is waiting (at most `limit`, so flushes keep their time bound)."""
+        n = 0
+        while n < limit:
+            item = samples.try_get()
+            if item is None:
+                break
+            writer.write(item[0], item[1], time.time_ns())
+            n += 1
+        return n
+
+    def _drain_until_quiet(self, writer: RecordingWriter, samples: SampleQueue) -> None:
+        """After the stop request, keep writing until nothing has come for QUIET_S: the last
+        messages of components that just exited may still be on their way."""
+        quiet_since = time.monotonic()
+        deadline = quiet_since + MAX_DRAIN_S
+        while time.monotonic() < deadline and time.monotonic() - quiet_since < QUIET_S:
+            if self._drain(writer, samples):
+                quiet_since = time.monotonic()
+            else:
+                time.sleep(0.001)

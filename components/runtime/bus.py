@@ -72,6 +72,20 @@ def _init_zenoh_log() -> None:
             _log_initialised = True
 
 
+class SampleQueue:
+    """Samples of a FIFO subscriber as (topic, payload)."""
+
+    def __init__(self, subscriber: zenoh.Subscriber, prefix_length: int) -> None:
+        self._sub = subscriber
+        self._cut = prefix_length
+
+    def try_get(self) -> tuple[str, bytes] | None:
+        sample = self._sub.try_recv()
+        if sample is None:
+            return None
+        return str(sample.key_expr)[self._cut :], sample.payload.to_bytes()
+
+
 class Bus:
     """An open Zenoh session scoped to one run."""
 
@@ -103,6 +117,16 @@ class Bus:
         self._entities.append(
             self.session.declare_subscriber(self.cfg.key(topic_pattern), on_sample)
         )
+
+    def subscribe_queue(self, topic_pattern: str, capacity: int = 65536) -> SampleQueue:
+        """A subscriber whose samples wait in a Zenoh-side FIFO (no Python callback thread, so
+        no GIL contention: what a high-rate consumer such as the recorder wants). A full FIFO
+        blocks the transport (back-pressure), it never drops."""
+        sub = self.session.declare_subscriber(
+            self.cfg.key(topic_pattern), zenoh.handlers.FifoChannel(capacity)
+        )
+        self._entities.append(sub)
+        return SampleQueue(sub, len(self.cfg.key("")))
 
     def declare_alive(self, component: str) -> None:
         """Declare this component's liveliness token (gone when the process dies)."""

@@ -78,7 +78,9 @@ def format_report(report: ReplayReport) -> str:
     ]
     lines += [f"  note: {n}" for n in report.notes]
     if report.truncation:
-        lines.append(f"  recording TRUNCATED (read up to: {report.truncation}); replayed what it holds")
+        lines.append(
+            f"  recording TRUNCATED (read up to: {report.truncation}); replayed what it holds"
+        )
     if report.stalled:
         lines.append(f"  stopped early: {report.stalled}")
     first = c.first

@@ -88,6 +88,7 @@ class ReplayStream:
         self.writer = writer
         self._inputs: dict[tuple[str, int], RecordedMessage] = {}
         self._pending: deque[_Step] = deque()
+        self._latest: dict[str, int] = {}
         self.outcome = StreamOutcome()
 
     def run(self) -> StreamOutcome:
@@ -107,11 +108,13 @@ class ReplayStream:
                     message.topic, message.sequence, message.payload, message.publish_time_ns
                 )
             elif message.topic in t.inputs:
-                self._inputs[(message.topic, message.sequence)] = message
+                if not self.outcome.stalled:
+                    self._inputs[(message.topic, message.sequence)] = message
+                    self._latest[message.topic] = message.sequence
             else:
                 continue
             self._advance()
-        if self._pending:
+        if self._pending and not self.outcome.stalled:
             self.outcome.stalled = self._why_stalled(self._pending[0].trace)
         self.comparison.finish(self.outcome.steps)
         return self.outcome
@@ -128,6 +131,9 @@ class ReplayStream:
         )
 
     def _add_trace(self, m: RecordedMessage) -> None:
+        if self.outcome.stalled:
+            self.outcome.traces += 1
+            return
         try:
             trace = decode(m.payload, key=m.topic, expected=StepTrace)
         except SchemaError as exc:
@@ -155,6 +161,10 @@ class ReplayStream:
             step = self._pending[0]
             refs = [(r.key, r.seq) for r in step.trace.consumed]
             if not all(ref in self._inputs for ref in refs):
+                if self._lost(refs):
+                    self.outcome.stalled = self._why_stalled(step.trace)
+                    self._inputs.clear()  # stop buffering: no later step can run
+                    self._pending.clear()
                 return
             self._pending.popleft()
             inbox = [self._inputs.pop(ref) for ref in refs]
@@ -175,12 +185,18 @@ class ReplayStream:
                         sequence=out.seq,
                     )
 
+    def _lost(self, refs: list[tuple[str, int]]) -> bool:
+        """A missing input is lost for good once a later seq of its topic was read (each
+        publisher's messages reach the recorder in order)."""
+        return any(
+            ref not in self._inputs and ref[1] < self._latest.get(ref[0], -1) for ref in refs
+        )
+
     def _why_stalled(self, trace: StepTrace) -> str:
         missing = [
             f"{r.key} seq {r.seq}" for r in trace.consumed if (r.key, r.seq) not in self._inputs
         ]
         return (
             f"step {self.outcome.steps} (tick {trace.now_ns} ns) consumed "
-            f"{', '.join(missing)}, which the recording does not hold; "
-            f"{len(self._pending)} recorded step(s) not replayed"
+            f"{', '.join(missing)}, which the recording does not hold; the replay stops there"
         )

@@ -35,7 +35,7 @@ class ReplayWriter:
         compression: str = "zstd",
     ) -> None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        self._file: IO[bytes] = open(path, "wb")  # noqa: SIM115 (closed in close())
+        self._file: IO[bytes] = open(path, "wb")
         kind = {"zstd": CompressionType.ZSTD, "none": CompressionType.NONE}[compression]
         self._writer = Writer(self._file, chunk_size=chunk_size, compression=kind)
         self._writer.start(profile=PROFILE, library="mobile-manip replay")

@@ -28,8 +28,8 @@ class ColumnBuffer:
     def __init__(self, stream: rr.RecordingStream, batch_rows: int) -> None:
         self._stream = stream
         self._batch_rows = batch_rows
-        self._transforms: defaultdict[str, list[tuple[int, npt.NDArray[np.float64]]]] = (
-            defaultdict(list)
+        self._transforms: defaultdict[str, list[tuple[int, npt.NDArray[np.float64]]]] = defaultdict(
+            list
         )
         self._scalars: defaultdict[str, list[tuple[int, float]]] = defaultdict(list)
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -21,21 +22,44 @@ from components.robot_model import RobotModel
 from components.robot_model.paths import package_root
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class VisualPart:
-    """One visual geometry: where it hangs and what it draws.
+    """One visual geometry: where it hangs and what it draws (loaded once, drawn per robot).
 
     Attributes:
         entity: Path relative to the robot root, ``<body>/<geometry name>``.
         joint_id: Pinocchio joint the geometry moves with.
         T_joint_geometry: Placement of the geometry in the joint frame, 4x4.
-        archetype: The Rerun archetype drawing it, in the geometry frame.
+        kind: ``mesh``, ``box``, ``cylinder`` or ``sphere``.
+        arrays: mesh: vertices (n, 3), triangles (m, 3), normals (n, 3); box: half sizes;
+            cylinder: (radius, half length); sphere: (radius,). In metres.
+        color: RGBA from the URDF material, 0..255.
     """
 
     entity: str
     joint_id: int
     T_joint_geometry: npt.NDArray[np.float64]
-    archetype: rr.AsComponents
+    kind: str
+    arrays: tuple[npt.NDArray[np.float64], ...]
+    color: tuple[int, ...]
+
+    def archetype(self, tint: tuple[int, int, int, int] | None = None) -> rr.AsComponents:
+        """The Rerun archetype drawing the geometry in its frame, optionally tinted."""
+        c = list(self.color)
+        if tint is not None:
+            c = [(c[i] + tint[i]) // 2 for i in range(3)] + [tint[3]]
+        a = self.arrays
+        if self.kind == "mesh":
+            return rr.Mesh3D(vertex_positions=a[0], triangle_indices=a[1], vertex_normals=a[2],
+                             albedo_factor=c)  # fmt: skip
+        if self.kind == "box":
+            return rr.Boxes3D(half_sizes=[a[0]], colors=[c], fill_mode="solid")
+        if self.kind == "cylinder":
+            radius, half_length = a[0]
+            return rr.Cylinders3D(lengths=[2 * half_length], radii=[radius], colors=[c],
+                                  fill_mode="solid")  # fmt: skip
+        r = float(a[0][0])
+        return rr.Ellipsoids3D(half_sizes=[[r, r, r]], colors=[c], fill_mode="solid")
 
 
 def vertex_normals(
@@ -51,37 +75,24 @@ def vertex_normals(
     return (normals / np.where(norm > 0, norm, 1.0)).astype(np.float32)
 
 
-def _rgba(color: npt.ArrayLike, tint: tuple[int, int, int, int] | None) -> list[int]:
-    rgba = [int(round(255 * min(1.0, max(0.0, float(x))))) for x in np.asarray(color)[:4]]
-    if tint is None:
-        return rgba
-    return [(rgba[i] + tint[i]) // 2 for i in range(3)] + [tint[3]]
+def _rgba(color: npt.ArrayLike) -> tuple[int, ...]:
+    return tuple(round(255 * min(1.0, max(0.0, float(x)))) for x in np.asarray(color)[:4])
 
 
-def _archetype(geometry: object, color: list[int]) -> rr.AsComponents | None:
+def _shape(geometry: object) -> tuple[str, tuple[npt.NDArray[np.float64], ...]] | None:
     kind = type(geometry).__name__
+    g: Any = geometry
     if kind.startswith("BVHModel"):
-        vertices = np.asarray(geometry.vertices(), dtype=np.float64)  # type: ignore[attr-defined]
-        n = geometry.num_tris  # type: ignore[attr-defined]
-        tris = np.array([[t[0], t[1], t[2]] for t in map(geometry.tri_indices, range(n))])  # type: ignore[attr-defined]
-        return rr.Mesh3D(
-            vertex_positions=vertices.astype(np.float32),
-            triangle_indices=tris.astype(np.uint32),
-            vertex_normals=vertex_normals(vertices, tris),
-            albedo_factor=color,
-        )
+        vertices = np.asarray(g.vertices(), dtype=np.float64)
+        tris = np.array([[t[0], t[1], t[2]] for t in map(g.tri_indices, range(g.num_tris))])
+        normals = vertex_normals(vertices, tris)
+        return "mesh", (vertices.astype(np.float32), tris.astype(np.uint32), normals)
     if kind == "Box":
-        return rr.Boxes3D(half_sizes=[geometry.halfSide], colors=[color], fill_mode="solid")  # type: ignore[attr-defined]
+        return "box", (np.asarray(g.halfSide, dtype=np.float64),)
     if kind == "Cylinder":
-        return rr.Cylinders3D(
-            lengths=[2 * geometry.halfLength],  # type: ignore[attr-defined]
-            radii=[geometry.radius],  # type: ignore[attr-defined]
-            colors=[color],
-            fill_mode="solid",
-        )
+        return "cylinder", (np.array([g.radius, g.halfLength]),)
     if kind == "Sphere":
-        r = geometry.radius  # type: ignore[attr-defined]
-        return rr.Ellipsoids3D(half_sizes=[[r, r, r]], colors=[color], fill_mode="solid")
+        return "sphere", (np.array([g.radius]),)
     return None
 
 
@@ -94,27 +105,29 @@ def body_names(model: pin.Model) -> dict[int, str]:
     return names
 
 
-def load_visual_parts(
-    robot: RobotModel, tint: tuple[int, int, int, int] | None = None
-) -> tuple[VisualPart, ...]:
-    """Every visual geometry of the robot's URDF (meshes loaded once, by pinocchio/coal).
+_LOADED: dict[str, tuple[VisualPart, ...]] = {}
 
-    Args:
-        robot: The shared robot model (its sanitised URDF has absolute mesh paths).
-        tint: RGBA blended into every colour (RGB averaged, alpha replaced), or None.
-    """
+
+def load_visual_parts(robot: RobotModel) -> tuple[VisualPart, ...]:
+    """Every visual geometry of the robot's URDF, loaded by pinocchio/coal (the sanitised
+    URDF of the shared robot model has absolute mesh paths); cached per URDF text."""
+    cached = _LOADED.get(robot.urdf_text)
+    if cached is not None:
+        return cached
     visual = pin.buildGeomFromUrdfString(
         robot.model, robot.urdf_text, pin.GeometryType.VISUAL, package_dirs=[str(package_root())]
     )
     bodies = body_names(robot.model)
     parts = []
     for geom in visual.geometryObjects:
-        archetype = _archetype(geom.geometry, _rgba(geom.meshColor, tint))
-        if archetype is None or geom.parentJoint == 0:
+        shape = _shape(geom.geometry)
+        if shape is None or geom.parentJoint == 0:
             continue
         entity = f"{bodies[geom.parentJoint]}/{geom.name}"
-        parts.append(VisualPart(entity, int(geom.parentJoint), geom.placement.homogeneous, archetype))
-    return tuple(parts)
+        T = geom.placement.homogeneous
+        parts.append(VisualPart(entity, geom.parentJoint, T, *shape, _rgba(geom.meshColor)))
+    _LOADED[robot.urdf_text] = tuple(parts)
+    return _LOADED[robot.urdf_text]
 
 
 class RobotPoser:
@@ -141,12 +154,15 @@ class RobotPoser:
         return pin.updateFramePlacement(self.robot.model, self._data, fid).homogeneous
 
 
-def log_robot_meshes(stream: rr.RecordingStream, root: str, parts: tuple[VisualPart, ...]) -> None:
+def log_robot_meshes(
+    stream: rr.RecordingStream,
+    root: str,
+    parts: tuple[VisualPart, ...],
+    tint: tuple[int, int, int, int] | None = None,
+) -> None:
     """Static: each visual geometry under ``root`` with its placement in its joint frame."""
     for part in parts:
         entity = f"{root}/{part.entity}"
         T = part.T_joint_geometry
-        stream.log(
-            entity, rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]), static=True
-        )
-        stream.log(entity, part.archetype, static=True)
+        stream.log(entity, rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]), static=True)
+        stream.log(entity, part.archetype(tint), static=True)

@@ -1,0 +1,104 @@
+"""Replay overhead: time to replay the controller over a recording vs. the sum of its own
+`step` times in the same replay (the rest is reading the MCAP, decoding, encoding, comparing).
+
+    python bench/replay.py [--seconds 10] [--runs 5] [--recording RUN.mcap]
+
+Without --recording it records the demo system (one-joint sim + P controller) for --seconds
+of simulation time first. The demo controller's step is a few microseconds, so the ratio is
+dominated by the fixed per-step cost; the second figure adds a synthetic 150 µs of work per
+step (the real controller's tick goal, bench/controller.py) to show the ratio at that size.
+Goal (issue): overhead <= 20 %. Prints medians over the runs (the machine is shared: noisy).
+"""
+
+from __future__ import annotations
+
+import argparse
+import secrets
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from components.runtime.replay import (  # noqa: E402
+    InProcessExecutor,
+    build_swapped,
+    open_log,
+    replay_component,
+    resolve_process,
+)
+from orchestrator.graph import DEMO_GRAPH, load_graph  # noqa: E402
+from orchestrator.launcher import Launcher, RunPlan  # noqa: E402
+
+
+def record(seconds: float, out: Path) -> Path:
+    plan = RunPlan(graph=load_graph(DEMO_GRAPH), run_id=f"bench{secrets.token_hex(3)}",
+                   out_dir=out, seed=1, until_ns=int(seconds * 1e9))  # fmt: skip
+    with Launcher(plan) as launcher:
+        launcher.wait_exit(plan.graph.names(), timeout_s=60 + 10 * seconds)
+    return launcher.recording
+
+
+def timed_step(component: Any, extra_s: float) -> list[float]:
+    """Wrap the instance's `step` to time every call (and burn `extra_s` inside it)."""
+    times: list[float] = []
+    step = component.step
+
+    def wrapper(state: Any, inbox: Any, now_ns: int) -> Any:
+        t0 = time.perf_counter()
+        result = step(state, inbox, now_ns)
+        while time.perf_counter() - t0 < extra_s:
+            pass
+        times.append(time.perf_counter() - t0)
+        return result
+
+    component.step = wrapper
+    return times
+
+
+def one_run(path: Path, extra_s: float) -> tuple[float, float, int, float]:
+    t_open = time.perf_counter()
+    log = open_log(path)  # McapLog reads the file once to learn channels and metadata
+    t_open = time.perf_counter() - t_open
+    entry, seed = resolve_process(log, "controller", ())
+    component = build_swapped(entry)
+    times = timed_step(component, extra_s)
+    t0 = time.perf_counter()
+    comparison, stream = replay_component(log, component, InProcessExecutor(component, seed))
+    total = time.perf_counter() - t0
+    assert comparison.is_identical or extra_s > 0
+    return total, sum(times), stream.outcome.steps, t_open
+
+
+def report(path: Path, runs: int, extra_s: float, label: str) -> None:
+    results = [one_run(path, extra_s) for _ in range(runs)]
+    total = statistics.median(r[0] for r in results)
+    steps_s = statistics.median(r[1] for r in results)
+    n = results[0][2]
+    opened = statistics.median(r[3] for r in results)
+    print(f"{label}: {n} steps; replay {total * 1e3:.1f} ms, component.step sum "
+          f"{steps_s * 1e3:.1f} ms, overhead {(total - steps_s) / n * 1e6:.1f} µs/step = "
+          f"{(total - steps_s) / steps_s * 100:.0f} % of the step time "
+          f"(+ {opened * 1e3:.1f} ms opening the recording)")  # fmt: skip
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--seconds", type=float, default=10.0)
+    p.add_argument("--runs", type=int, default=5)
+    p.add_argument("--recording", type=Path, default=None)
+    args = p.parse_args()
+    with tempfile.TemporaryDirectory(prefix="bench-replay-") as tmp:
+        path = args.recording or record(args.seconds, Path(tmp))
+        print(f"recording: {path.stat().st_size / 1e6:.2f} MB; medians of {args.runs} runs")
+        report(path, args.runs, 0.0, "demo controller")
+        report(path, args.runs, 150e-6, "controller + 150 µs synthetic work per step")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

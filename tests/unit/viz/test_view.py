@@ -1,0 +1,144 @@
+"""`view RUN.mcap --save RUN.rrd` on a synthetic recording, read back with Rerun's reader."""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bus_schemas import TaskErrors
+from components.recorder.reader import McapLog
+from components.viz import SinkOptions, summarise_rrd
+from components.viz.synthetic import BASE_OFFSET, SyntheticRun, write_synthetic_recording
+from orchestrator.__main__ import main
+from orchestrator.view_cli import view_command
+
+SCENARIO = Path(__file__).parents[3] / "scenarios" / "deburring.toml"
+RUN = SyntheticRun(duration_s=2.0, joint_hz=200.0, image_hz=10.0)
+BODIES = ("base_footprint", "torso_lift_link", *(f"arm_{i}_link" for i in range(1, 8)),
+          "head_1_link", "head_2_link")  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("viz") / "run.mcap"
+    write_synthetic_recording(SCENARIO, path, RUN)
+    return path
+
+
+@pytest.fixture(scope="module")
+def rrd(recording: Path) -> dict:
+    out = recording.with_name("run.rrd")
+    assert main(["view", str(recording), "--save", str(out)]) == 0
+    return summarise_rrd(out)
+
+
+def _buckets(stamps: list[int], period_ns: int) -> int:
+    return len({s // period_ns for s in stamps})
+
+
+def test_robots_are_posed_at_the_decimated_rate_over_the_whole_run(recording, rrd):
+    log = McapLog(recording)
+    stamps = [m.publish_time_ns for m in log.iter_messages(["sim/ground_truth"])]
+    expected = _buckets(stamps, SinkOptions().robot_period_ns)
+    assert expected == 41  # 2 s at 20 Hz, both ends
+    for root in ("world/robot", "world/robot_believed"):
+        for body in BODIES:
+            e = rrd[f"{root}/{body}"]
+            assert (e.rows, e.t_min_ns, e.t_max_ns) == (expected, min(stamps), max(stamps)), body
+    mesh = rrd["world/robot/arm_2_link/arm_2_link_0"]
+    assert mesh.rows == 0 and mesh.static_rows >= 2
+    assert any(c.startswith("Mesh3D:") for c in mesh.components)
+    assert rrd["world/robot_believed/arm_2_link/arm_2_link_0"].static_rows >= 2
+
+
+def test_every_task_error_is_a_time_series_per_task_and_level(recording, rrd):
+    series: Counter[str] = Counter()
+    for m in McapLog(recording).iter_messages(["controller/task_errors"]):
+        msg = m.decode()
+        assert isinstance(msg, TaskErrors)
+        for task in msg.tasks:
+            series[f"errors/{task.name}/level_{task.level}"] += 1
+    assert "errors/tool_wrt_hole/level_1" in series
+    for entity, n in series.items():
+        assert rrd[f"{entity}/linear_m"].rows == n
+        assert rrd[f"{entity}/angular_rad"].rows == n
+    assert rrd["errors/base/level_0/linear_m"].t_max_ns == 2_000_000_000
+
+
+def test_camera_images_tags_plan_fsm_and_logs(rrd):
+    assert rrd["world/camera/head/image"].rows == 21
+    assert rrd["world/camera/head/tags"].rows == 21
+    assert any(c.startswith("Pinhole:") for c in rrd["world/camera/head"].components)
+    assert rrd["plan/tool_tip/planned"].rows == 1
+    assert rrd["plan/base/planned"].rows == 1
+    assert rrd["plan/tool_tip/executed"].rows >= 3
+    assert rrd["world/objects/drill_tip"].rows == 41
+    assert rrd["fsm/state"].rows == 3  # the first state and two transitions
+    assert rrd["fsm/part_index"].rows >= 41
+    assert rrd["log/controller/event"].rows == 2
+    assert rrd["log/sim/fault"].rows == 1
+    for static in ("world/objects/part/holes/h1", "world/objects/part/tags/0",
+                   "world/objects/stand_post", "world/objects/drill/bit"):  # fmt: skip
+        assert rrd[static].static_rows >= 2 and rrd[static].rows == 0
+
+
+def test_nothing_is_on_a_wall_clock_timeline(recording):
+    from rerun.chunk import RrdReader
+
+    for chunk in RrdReader(recording.with_name("run.rrd")).stream():
+        names = set(chunk.to_record_batch().schema.names)
+        assert not names & {"log_time", "log_tick"}
+
+
+def test_image_options_keep_files_small(recording, tmp_path, rrd):
+    every = tmp_path / "every3.rrd"
+    none = tmp_path / "none.rrd"
+    assert view_command(recording, every, SinkOptions(image_every=3)) == 0
+    assert view_command(recording, none, SinkOptions(images=False)) == 0
+    a, b = summarise_rrd(every), summarise_rrd(none)
+    assert a["world/camera/head/image"].rows == 7
+    assert "world/camera/head/image" not in b
+    assert b["world/camera/head/tags"].rows == 21  # detections are still drawn
+    assert none.stat().st_size < every.stat().st_size
+
+
+def _translations(rrd_path: Path, entity: str) -> dict[int, tuple[float, ...]]:
+    from rerun.chunk import RrdReader
+
+    out = {}
+    for chunk in RrdReader(rrd_path).stream():
+        batch = chunk.to_record_batch()
+        if batch.schema.metadata[b"rerun:entity_path"].decode() != f"/{entity}":
+            continue
+        if "Transform3D:translation" not in batch.schema.names:
+            continue
+        times = batch.column("sim_time").cast("int64").to_pylist()
+        for t, rows in zip(times, batch.column("Transform3D:translation").to_pylist(), strict=True):
+            out[t] = tuple(rows[0])
+    return out
+
+
+def test_believed_robot_is_off_by_the_localisation_error(recording, rrd):
+    path = recording.with_name("run.rrd")
+    true = _translations(path, "world/robot/base_footprint")
+    believed = _translations(path, "world/robot_believed/base_footprint")
+    assert true.keys() == believed.keys() and len(true) == 41
+    diffs = np.array([np.subtract(believed[t], true[t]) for t in true])
+    np.testing.assert_allclose(diffs[:, :2], np.tile(BASE_OFFSET[:2], (41, 1)), atol=1e-6)
+
+
+def test_view_without_display_says_so(recording, monkeypatch, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert view_command(recording, None, SinkOptions()) == 3
+    assert "--save" in capsys.readouterr().err
+
+
+def test_bad_recording_is_a_clear_error(tmp_path, capsys):
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(b"not an mcap")
+    assert view_command(bad, tmp_path / "bad.rrd", SinkOptions()) == 2
+    assert "bad.mcap" in capsys.readouterr().err
