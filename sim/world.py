@@ -43,6 +43,7 @@ class World:
         render: bool = True,
         shader: str = "minimal",
         robot_model: RobotModel | None = None,
+        eight_bit: bool = True,
     ) -> None:
         """Build the scene: robot at its start pose and home posture, tool at its true pose.
 
@@ -52,6 +53,7 @@ class World:
             render: Whether to mount the head camera (False: physics only).
             shader: Camera shader, ``minimal`` (fast) or ``default``.
             robot_model: A prebuilt model of `scenario.robot_spec()` (built if None).
+            eight_bit: 8-bit pictures with the minimal shader (faster; `sim/camera.py`).
         """
         sapien.physx.set_scene_config(enable_enhanced_determinism=True)
         self.scenario, self.seed = scenario, seed
@@ -69,7 +71,7 @@ class World:
         )
         self._assets = SimRobot.asset_folder()
         if render:
-            set_camera_shader(shader)
+            set_camera_shader(shader, eight_bit)
         self.scene = create_scene(self.dt_s)
         self.part = build_part(self.scene, scenario.part, self._assets)
         self.obstacles = build_obstacles(self.scene, scenario.obstacles)

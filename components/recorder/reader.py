@@ -85,8 +85,8 @@ class McapLog:
             try:
                 reader = StreamReader(stream, skip_magic=False)
                 for record in reader.records:
-                    message = self._absorb(record, state)
-                    if message is not None and (wanted is None or message.topic in wanted):
+                    message = self._absorb(record, state, wanted)
+                    if message is not None:
                         yield message
             except (McapError, EOFError, ValueError, OSError, KeyError) as exc:
                 state.truncation = f"{type(exc).__name__}: {exc}"
@@ -96,9 +96,13 @@ class McapLog:
             raise RecordingError(f"{self.path}: not an MCAP recording ({state.truncation})")
         self.state = state
 
-    def _absorb(self, record: object, state: ReadState) -> RecordedMessage | None:
+    def _absorb(
+        self, record: object, state: ReadState, wanted: set[str] | None
+    ) -> RecordedMessage | None:
         if isinstance(record, Message):
             topic, tag = state.channels[record.channel_id]
+            if wanted is not None and topic not in wanted:
+                return None  # no copy of payloads nobody asked for (images)
             return RecordedMessage(
                 topic,
                 tag,
