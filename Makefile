@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 SETUP_STAMP := $(VENV)/.setup-stamp
 SYSTEM_STAMP := $(VENV)/.system-stamp
 
-.PHONY: setup system test test-all demo bench lint golden clean
+.PHONY: setup test test-unit demo bench lint golden clean
 
 setup: $(SETUP_STAMP) $(SYSTEM_STAMP)
 
@@ -28,12 +28,19 @@ demo: setup
 
 bench: setup
 	$(PY) bench/bus.py
+	$(PY) bench/controller.py
+	$(PY) bench/vision.py
+	$(PY) bench/sim.py
+	$(PY) bench/plan.py
+	$(PY) bench/replay.py
 
 lint: setup
 	$(PY) -m ruff check .
 
+# Regenerates the golden samples (message bytes and small recordings): explicit, reviewed, never in CI.
 golden: setup
 	$(PY) -m bus_schemas golden --write
+	$(PY) scripts/make_golden_recordings.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache

@@ -1,8 +1,14 @@
-"""Simulator benchmark: physics step time, rendered frame time per shader and size, start-up.
+"""Simulator benchmark: physics step, component tick, rendered frame per shader/format/size.
 
-    python bench/sim.py            # prints one line per figure
-Each render configuration runs in its own process (the shader is global and the first
-frame includes shader compilation).
+    python bench/sim.py            # prints one JSON line per figure
+    python bench/sim.py --repeats 3
+
+Each render configuration runs in its own process (the shader and picture formats are
+global, and the first frame includes shader compilation); configurations are interleaved
+and repeated, and the median over repeats of the per-process medians is printed. The
+machine is shared: figures are noisy. A frame is ``update_render`` + ``take_picture`` +
+``get_picture`` + conversion to (h, w, 3) uint8, i.e. `World.render_true`. ``tags`` counts
+the AprilTags OpenCV finds in the frame at the pre-drilling pose (4 expected: drill + 3).
 """
 
 from __future__ import annotations
@@ -43,18 +49,31 @@ def _physics(runs: int = 3, steps: int = 3000) -> dict[str, float]:
     return {"physics_step_ms_median": statistics.median(medians), "runs": runs, "steps": steps}
 
 
-def _render(shader: str, width: int, height: int, frames: int = 30) -> dict[str, float]:
-    from components.scenario import load_scenario
+def _tags_found(image: np.ndarray) -> int:
+    import cv2
+
+    from sim.tags import tag_dictionary
+
+    detector = cv2.aruco.ArucoDetector(tag_dictionary(), cv2.aruco.DetectorParameters())
+    _, ids, _ = detector.detectMarkers(cv2.cvtColor(image, cv2.COLOR_RGB2GRAY))
+    return 0 if ids is None else len(ids)
+
+
+def _render(shader: str, bits: int, width: int, height: int, frames: int = 30) -> dict:
+    from components.scenario import Faults, load_scenario
+    from sim.base import PlanarPose
     from sim.world import World
 
     scenario = load_scenario(SCENARIO)
     camera = dataclasses.replace(scenario.camera, width_px=width, height_px=height)
-    scenario = dataclasses.replace(scenario, camera=camera)
+    scenario = dataclasses.replace(scenario, camera=camera, faults=Faults())
     t0 = time.perf_counter()
-    world = World(scenario, seed=0, render=True, shader=shader)
+    world = World(scenario, seed=0, render=True, shader=shader, eight_bit=bits == 8)
     build = time.perf_counter() - t0
+    world.reset_robot(scenario.robot.posture("pre_drill"), PlanarPose(1.221, 0.233, 0.0))
+    world.step()
     t0 = time.perf_counter()
-    world.render_true()
+    image = world.render_true()
     first = time.perf_counter() - t0
     times = []
     for _ in range(frames):
@@ -65,30 +84,72 @@ def _render(shader: str, width: int, height: int, frames: int = 30) -> dict[str,
     world.close()
     return {
         "shader": shader,
+        "picture_bits": bits,
         "size": f"{width}x{height}",
         "frame_ms_median": statistics.median(times) * 1e3,
+        "tags": _tags_found(image),
         "first_frame_s": first,
         "build_s": build,
     }
 
 
+def _ticks(ticks: int = 400) -> dict[str, float]:
+    """Component step (5 physics steps, contacts, messages) + encoding, no rendering."""
+    from bus_schemas import encode
+    from sim.component import SimComponent, SimConfig
+
+    sim = SimComponent(SimConfig(scenario=str(SCENARIO), render=False))
+    state = sim.initial_state(0)
+    times = []
+    for k in range(ticks):
+        t0 = time.perf_counter()
+        state, outputs = sim.step(state, [], k * sim.period_ns)
+        for message in outputs:
+            encode(message)
+        times.append(time.perf_counter() - t0)
+    sim.close()
+    return {"sim_tick_no_render_ms_median": statistics.median(times[1:]) * 1e3, "ticks": ticks}
+
+
+RENDER_CONFIGS = (
+    ("minimal", 32, 640, 480),
+    ("minimal", 8, 640, 480),
+    ("minimal", 32, 320, 240),
+    ("minimal", 8, 320, 240),
+    ("default", 32, 640, 480),
+)
+
+
+def _render_process(config: tuple[str, int, int, int]) -> dict:
+    out = subprocess.run(
+        [sys.executable, __file__, "--render", *(str(c) for c in config)],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=ROOT,
+    )
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def main() -> None:
     """Run every figure and print them as JSON lines."""
     if sys.argv[1:2] == ["--render"]:
-        shader, width, height = sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
-        print(json.dumps(_render(shader, width, height)))
+        shader, bits, width, height = sys.argv[2], *(int(a) for a in sys.argv[3:6])
+        print(json.dumps(_render(shader, bits, width, height)))
         return
+    repeats = int(sys.argv[sys.argv.index("--repeats") + 1]) if "--repeats" in sys.argv else 3
     print(json.dumps(_physics()))
-    for shader in ("minimal", "default"):
-        for width, height in ((320, 240), (640, 480)):
-            out = subprocess.run(
-                [sys.executable, __file__, "--render", shader, str(width), str(height)],
-                capture_output=True,
-                text=True,
-                check=True,
-                cwd=ROOT,
-            )
-            print(out.stdout.strip().splitlines()[-1])
+    print(json.dumps(_ticks()))
+    results: dict[tuple[str, int, int, int], list[dict]] = {c: [] for c in RENDER_CONFIGS}
+    for _ in range(repeats):
+        for config in RENDER_CONFIGS:
+            results[config].append(_render_process(config))
+    for runs in results.values():
+        line = dict(runs[-1])
+        line["frame_ms_median"] = statistics.median(r["frame_ms_median"] for r in runs)
+        line["frame_ms_per_repeat"] = [round(r["frame_ms_median"], 1) for r in runs]
+        line["repeats"] = len(runs)
+        print(json.dumps(line))
 
 
 if __name__ == "__main__":

@@ -48,8 +48,8 @@ def main() -> None:
                 seconds.append(time.perf_counter() - t)
                 size = out.stat().st_size
             median = statistics.median(seconds)
-            print(f"{name:32s} median {median:6.2f} s "
-                  f"(min {min(seconds):.2f}, n={args.repeats}), rrd {size / 1e6:7.1f} MB")  # fmt: skip
+            spread = f"(min {min(seconds):.2f}, n={args.repeats})"
+            print(f"{name:32s} median {median:6.2f} s {spread}, rrd {size / 1e6:7.1f} MB")
 
 
 if __name__ == "__main__":

@@ -37,6 +37,7 @@ class LaunchOptions:
     sets: Sequence[str] = ()
     graph: Path = DEFAULT_GRAPH
     wall_timeout_s: float = 3600.0
+    stall_timeout_s: float = 60.0
     command_line: str = ""
 
 
@@ -48,7 +49,26 @@ class RunWatch:
     part: int = -1
     finished: threading.Event = field(default_factory=threading.Event)
     dead: list[str] = field(default_factory=list)
+    stalled: str = ""
     last_print: float = 0.0
+    last_progress: float = field(default_factory=time.monotonic)
+    last_tick_ns: dict[str, int] = field(default_factory=dict)
+
+    def on_trace(self, topic: str, payload: bytes) -> None:
+        component = topic.split("/", 1)[0]
+        msg = decode(payload, key=topic)
+        self.last_tick_ns[component] = getattr(msg, "now_ns", 0)
+        self.last_progress = time.monotonic()
+
+    def check_stall(self, timeout_s: float) -> bool:
+        """True (and names the laggard) when no component has stepped for `timeout_s`: a
+        component that stopped answering keeps its liveliness token but stalls the barrier."""
+        if time.monotonic() - self.last_progress < timeout_s:
+            return False
+        ticking = {c: t for c, t in self.last_tick_ns.items() if c != "planner"}
+        laggard = min(ticking, key=lambda c: ticking[c]) if ticking else "planner"
+        self.stalled = f"{laggard} stopped answering (no step for {timeout_s:.0f} s)"
+        return True
 
     def on_state(self, topic: str, payload: bytes) -> None:
         msg = decode(payload, key=topic)
@@ -111,18 +131,28 @@ def launch(opts: LaunchOptions, on_started: Callable[[Launcher], None] | None = 
         launcher.start_infrastructure()
         assert launcher.bus is not None
         launcher.bus.subscribe("fsm/state", watch.on_state)
+        launcher.bus.subscribe("*/step_trace", watch.on_trace)
         launcher.start_components()
         print(f"run {run_id}: all components alive, planning...", file=sys.stderr)
         if on_started is not None:
             threading.Thread(target=on_started, args=(launcher,), daemon=True).start()
-        if not watch.finished.wait(opts.wall_timeout_s):
-            outcome = "wall-clock timeout"
+        outcome = _wait(watch, opts, started)
     except KeyboardInterrupt:
         outcome = "aborted by the user (Ctrl-C)"
     finally:
         launcher.stop()
     wall = time.monotonic() - started
     return _report(opts, scenario, launcher, watch, outcome, wall, out)
+
+
+def _wait(watch: RunWatch, opts: LaunchOptions, started: float) -> str:
+    watch.last_progress = time.monotonic()
+    while not watch.finished.wait(0.5):
+        if time.monotonic() - started > opts.wall_timeout_s:
+            return "wall-clock timeout"
+        if watch.check_stall(opts.stall_timeout_s):
+            return watch.stalled
+    return "finished"
 
 
 def _report(opts, scenario, launcher, watch, outcome, wall, out) -> int:  # type: ignore[no-untyped-def]

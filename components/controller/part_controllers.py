@@ -65,6 +65,11 @@ class PartControllers:
         self.config = config
         self.tip_frame = scenario.tool.tip_frame
         self._cache: dict[tuple[str, str, bool], TaskController] = {}
+        part = scenario.part
+        self._holes = {
+            f"{part.name}/{h.name}": HoleTarget(h.name, h.T_part_hole(), part.T_world_hole(h.name))
+            for h in part.holes
+        }
 
     def hole(self, handle: str) -> HoleTarget:
         """The hole a plan handle names (``<part>/<hole>``, as the planner names them).
@@ -72,12 +77,12 @@ class PartControllers:
         Raises:
             InvalidControllerConfig: If the handle is not a hole of the scenario's part.
         """
-        part = self.scenario.part
-        obj, _, name = handle.partition("/")
-        if obj != part.name or name not in [h.name for h in part.holes]:
-            holes = [f"{part.name}/{h.name}" for h in part.holes]
-            raise InvalidControllerConfig(f"handle {handle!r} is not a hole; holes: {holes}")
-        return HoleTarget(name, part.hole(name).T_part_hole(), part.T_world_hole(name))
+        hole = self._holes.get(handle)
+        if hole is None:
+            raise InvalidControllerConfig(
+                f"handle {handle!r} is not a hole of the part; holes: {sorted(self._holes)}"
+            )
+        return hole
 
     def get(self, kind: str, handle: str, open_loop: bool) -> TaskController:
         """The controller of a part.

@@ -17,7 +17,12 @@ from components.scenario.faults import (
     ToolOffsetFault,
 )
 from components.scenario.geometry import Pose, homogeneous, rpy_matrix
-from components.scenario.loader import FORMAT_VERSION, load_scenario, parse_scenario
+from components.scenario.loader import (
+    FORMAT_VERSION,
+    load_scenario,
+    parse_scenario,
+    parse_scenario_text,
+)
 from components.scenario.objects import Bit, Box, Hole, Obstacle, Part, Tag, TagPlacement, Tool
 from components.scenario.scenario import Scenario
 from components.scenario.settings import BasePose, CameraSettings, RobotSettings, Timing
@@ -50,5 +55,6 @@ __all__ = [
     "homogeneous",
     "load_scenario",
     "parse_scenario",
+    "parse_scenario_text",
     "rpy_matrix",
 ]

@@ -54,6 +54,23 @@ def parse_scenario(data: dict[str, Any], file: str) -> Scenario:
     return scenario
 
 
+def parse_scenario_text(text: str, name: str) -> Scenario:
+    """Validate a scenario given as TOML text (e.g. received in a plan request).
+
+    Args:
+        text: The TOML document.
+        name: Stands for the file in error messages; kept as `Scenario.source`.
+
+    Raises:
+        ScenarioError: If the text is not TOML or does not validate.
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(name, "", f"not valid TOML: {exc}") from exc
+    return parse_scenario(data, name)
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Load and validate a scenario file.
 
