@@ -63,13 +63,31 @@ def _off_limits(
     return out
 
 
+def _end_valid(
+    problem: PlanningProblem,
+    handle: HandleFrame,
+    q_pre: npt.NDArray[np.float64],
+    R0: npt.NDArray[np.float64],
+    arm: npt.NDArray[np.int64],
+) -> bool:
+    """Early rejection: the grasp itself, projected straight from `q_pre`, is reachable and
+    collision-free (most blocked or out-of-reach approaches fail here, at two checks' cost)."""
+    c = RelativePoseConstraint(
+        "grasp", handle.frame_id, problem.gripper_frame_id, _line_target(R0, 0.0)
+    )
+    end = project(
+        ConstraintSet(problem.model, (c,)), q_pre, arm, problem.bounds, problem.config.projector
+    )
+    return end.converged and problem.checker.is_valid(end.q, "approach")
+
+
 def compute_approach(
     problem: PlanningProblem, handle: HandleFrame, q_pre: npt.NDArray[np.float64]
 ) -> ApproachLine | None:
     """Knots from `q_pre` (on the pre-grasp) to the grasp, collision-free in ``approach`` mode.
 
     Only the 7 arm joints move (torso, head and base stay), so the camera does not move.
-    Returns None when a knot does not project or collides.
+    Returns None when a knot does not project or collides (the grasp end is tried first).
     """
     model, d = problem.model, handle.pregrasp_distance_m
     arm = problem.arm_v[1:8]
@@ -77,14 +95,17 @@ def compute_approach(
     probe.compute(q_pre)
     T_hg = probe.data.oMf[handle.frame_id].actInv(probe.data.oMf[problem.gripper_frame_id])
     R0 = T_hg.rotation
+    if not _end_valid(problem, handle, q_pre, R0, arm):
+        return None
     n = int(np.ceil(d / problem.config.approach_step_m)) + 1
     s = np.linspace(0.0, d, n)
     qs, tangents, q = [], [], q_pre.copy()
+    cs = ConstraintSet(model, ())
     for k, sk in enumerate(s):
         c = RelativePoseConstraint(
             "approach", handle.frame_id, problem.gripper_frame_id, _line_target(R0, sk - d)
         )
-        cs = ConstraintSet(model, (c,))
+        cs.constraints = (c,)
         if k > 0:
             result = project(cs, q, arm, problem.bounds, problem.config.projector)
             if not result.converged:

@@ -6,17 +6,14 @@ import rerun.blueprint as rrb
 
 
 def default_blueprint(camera: str = "head") -> rrb.Blueprint:
-    """3D view of world and plan; camera image with tags; error plots; FSM and text logs."""
+    """3D view of world and plan; camera image with tags; task errors; FSM and text logs."""
     scene = rrb.Spatial3DView(
         name="scene", origin="/", contents=["+ world/**", "+ plan/**", "- world/camera/**/image"]
     )
     cam = rrb.Spatial2DView(name=f"camera {camera}", origin=f"world/camera/{camera}")
-    errors = rrb.Vertical(
-        rrb.TimeSeriesView(name="linear errors (m)", origin="errors",
-                           contents=["+ errors/**/linear_m"]),
-        rrb.TimeSeriesView(name="angular errors (rad)", origin="errors",
-                           contents=["+ errors/**/angular_rad"]),
-    )  # fmt: skip
+    # One plot for every task (entity filters only take ``**`` at the end, so linear and
+    # angular norms of errors/<task>/level_<l>/ share it; both are of order 1e-2 here).
+    errors = rrb.TimeSeriesView(name="task errors (m | rad)", origin="errors")
     side = rrb.Vertical(
         cam,
         rrb.TimeSeriesView(name="FSM part", origin="fsm"),
