@@ -6,6 +6,10 @@ Commands:
     view RUN.mcap         show a recording in Rerun (--save RUN.rrd, --no-images, --image-every N)
     replay RUN.mcap --swap C [--out NEW.mcap] [--set k=v] [--atol X] [--live]
                           re-run one component against a recording, report the first divergence
+    plan SCENARIO --out PLAN.msgpack [--seed N]
+                          plan the scenario's task, print its parts, write the Plan message
+    graph SCENARIO --out GRAPH.dot
+                          write the scenario's constraint graph (Graphviz DOT)
 """
 
 from __future__ import annotations
@@ -42,6 +46,9 @@ def _parser() -> argparse.ArgumentParser:
     from orchestrator.replay_cli import add_replay_parser
 
     add_replay_parser(sub)
+    from orchestrator.plan_cli import add_plan_parsers
+
+    add_plan_parsers(sub)
     return p
 
 
@@ -86,6 +93,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: {exc}", file=sys.stderr)
             return 2
         return 0
+    if args.command in ("plan", "graph"):
+        from orchestrator.plan_cli import run_plan_cli
+
+        return run_plan_cli(args)
     if args.command == "view":
         from orchestrator.view_cli import run_view
 

@@ -14,6 +14,9 @@ from pathlib import Path
 
 log = logging.getLogger(__name__)
 _PR_SET_PDEATHSIG = 1
+# Small matrices and several processes on few cores: multi-threaded BLAS only adds latency
+# spikes (measured on the controller's p99).
+CHILD_ENV = {"PYTHONUNBUFFERED": "1", "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
 
 
 def _die_with_parent() -> None:
@@ -39,7 +42,7 @@ class ProcessSet:
                 stdout=out,
                 stderr=subprocess.STDOUT,
                 preexec_fn=_die_with_parent,
-                env={**os.environ, "PYTHONUNBUFFERED": "1"},
+                env={**os.environ, **CHILD_ENV},
             )
 
     def exit_code(self, name: str) -> int | None:

@@ -86,8 +86,6 @@ def plan_arm(
     if segment_valid(problem, q_from, q_to, "arm"):
         return np.array([q_from, q_to])
     for via in _vias(problem, q_from, q_to):
-        if segment_valid(problem, via, q_to, "arm") and segment_valid(
-            problem, q_from, via, "arm"
-        ):
+        if segment_valid(problem, via, q_to, "arm") and segment_valid(problem, q_from, via, "arm"):
             return np.array([q_from, via, q_to])
     return rrt_arm(problem, q_from, q_to, seed)

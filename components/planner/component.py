@@ -116,9 +116,7 @@ class PlannerComponent:
     ) -> tuple[PlannerState, list[Message]]:
         """Answer every `PlanRequest` of the inbox, in order."""
         del now_ns  # answers carry their request's stamp
-        outputs: list[Message] = [
-            self.respond(m) for m in inbox if isinstance(m, PlanRequest)
-        ]
+        outputs: list[Message] = [self.respond(m) for m in inbox if isinstance(m, PlanRequest)]
         return replace(state, answered=state.answered + len(outputs)), outputs
 
     def problem_of(self, scenario_toml: str) -> PlanningProblem:
@@ -143,7 +141,9 @@ class PlannerComponent:
         hole names the hole, a bad seed or goal names the request field.
         """
         if request.seed < 0:
-            return _failed(request, f"invalid_request: seed must be >= 0, got {request.seed}", "seed")
+            return _failed(
+                request, f"invalid_request: seed must be >= 0, got {request.seed}", "seed"
+            )
         try:
             problem = self.problem_of(request.scenario_toml)
         except ScenarioError as exc:

@@ -17,9 +17,9 @@ import numpy as np
 import numpy.typing as npt
 
 from components.planner.approach import ApproachLine
+from components.planner.arm_motion import plan_arm
 from components.planner.constraint_graph import Edge, Grasp
 from components.planner.errors import PlannerError
-from components.planner.arm_motion import plan_arm
 from components.planner.ompl_adapter import plan_base
 from components.planner.problem import HandleFrame, PlanningProblem
 from components.planner.result import PlanFailure, PlannedPath, PlanPart, PlanResult, PlanStats

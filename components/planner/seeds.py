@@ -164,9 +164,7 @@ def _first_arm_joint(problem: PlanningProblem) -> int:
     return next(j for j in range(1, problem.model.njoints) if problem.model.idx_qs[j] == q_index)
 
 
-def out_of_reach(
-    problem: PlanningProblem, handle: HandleFrame, q: npt.NDArray[np.float64]
-) -> bool:
+def out_of_reach(problem: PlanningProblem, handle: HandleFrame, q: npt.NDArray[np.float64]) -> bool:
     """True when no torso height brings the pre-grasp within the arm's reach (base as in q).
 
     The first arm joint rides on the (vertical) torso lift; its origin is computed at the
