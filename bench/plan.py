@@ -1,7 +1,9 @@
 """Benchmark: the default deburring scenario over 20 seeds (success, planning time, path).
 
 Usage: python bench/plan.py [SCENARIO] [--seeds N]
-Planning time excludes building the problem (model, collision pairs), done once.
+Planning time excludes building the problem (model, collision pairs), done once (the planner
+component caches it per scenario text). Goal: 20/20 and a median <= 0.7 s; the anchor, HPP,
+takes 0.8-1.3 s on this task. Wall-clock figures are noisy on a shared machine: read medians.
 """
 
 from __future__ import annotations
@@ -64,6 +66,8 @@ def main() -> None:
             f"tool-tip path length median {statistics.median(lengths):.2f} m "
             f"(min {min(lengths):.2f}, max {max(lengths):.2f})"
         )
+    goal = ok == args.seeds and statistics.median(times) <= 0.7
+    print(f"goal (all seeds, median <= 0.7 s): {'met' if goal else 'NOT met'}")
 
 
 if __name__ == "__main__":

@@ -7,6 +7,9 @@ Public API::
     build_constraint_graph(GraphSpec) -> ConstraintGraph   (pure data)
     build_problem(scenario) -> PlanningProblem;  plan_task(problem, seed) -> PlanResult
     Trajectory.evaluate(model, t) -> (q, v)
+
+The bus component is `components.planner.component.PlannerComponent` (not imported here, so
+the library stays free of the runtime): ``fsm/plan_request`` in, ``planner/plan`` out.
 """
 
 from components.planner.api import plan_scenario, scenario_graph

@@ -59,10 +59,11 @@ def sample_pregrasp(
 ) -> SampleOutcome:
     """Try `attempts` seeds (see `seeds.py`); return the first pre-grasp passing every stage.
 
-    Stages: the pre-grasp pose projects (torso + arm, and the base when `free_base`), the
-    head's look-at at the tags' centre projects and every tag is in the image, the
-    configuration is collision-free (and the folded arm at that base for a new base), and
-    the approach line projects and is collision-free.
+    Stages: the pre-grasp pose projects (torso + arm; also the base for the random seeds of
+    a `free_base` series, the others bring their base pose), the head's look-at at the tags'
+    centre projects and every tag is in the image, the configuration is collision-free (and
+    the folded arm at that base for a new base), and the approach line projects and is
+    collision-free. Without `free_base`, a handle beyond the arm's reach bound fails at once.
     """
     if not free_base and out_of_reach(problem, handle, q_current):
         return SampleOutcome(None, STAGES[0])
