@@ -46,11 +46,11 @@ def test_default_scenario_loads_and_meets_the_task_definition() -> None:
 def test_robot_spec_has_the_tool_frames_and_tag_map_has_every_tag() -> None:
     s = load_scenario(DEFAULT)
     names = [f.name for f in s.robot_spec().extra_frames]
-    assert {"drill", "drill_tip", "drill_tag_10"} <= set(names)
+    assert {"drill", "drill_tip", "drill_tag_10", "drill_tag_11"} <= set(names)
     tip = next(f for f in s.robot_spec().extra_frames if f.name == "drill_tip")
     np.testing.assert_allclose(tip.matrix(), s.T_holder_tip())
     tags = s.tag_map()
-    assert set(tags) == {0, 1, 2, 3, 10}
+    assert set(tags) == {0, 1, 2, 3, 10, 11}
     assert tags[10].object_name == "drill" and tags[0].object_name == "part"
 
 
