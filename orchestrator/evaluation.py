@@ -130,6 +130,9 @@ def evaluate_recording(path: Path, scenario: Scenario) -> RunEvaluation:
         elif isinstance(msg, SampledFaults):
             evaluation.faults = _faults_json(msg)
     holes = {h.name: h for h in scenario.part.holes}
+    if plan is not None:  # the task may be restricted to some holes (the request's goal)
+        planned = {_hole_of(p.handle, set(holes)) for p in plan.parts} - {None}
+        holes = {name: hole for name, hole in holes.items() if name in planned}
     evaluation.holes = [HoleResult(name) for name in holes]
     if states:
         evaluation.final_state = states[-1].state

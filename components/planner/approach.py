@@ -76,7 +76,11 @@ def _end_valid(
         "grasp", handle.frame_id, problem.gripper_frame_id, _line_target(R0, 0.0)
     )
     end = project(
-        ConstraintSet(problem.model, (c,)), q_pre, arm, problem.bounds, problem.config.projector
+        ConstraintSet(problem.model, (c,)),
+        q_pre,
+        arm,
+        problem.servo_bounds,
+        problem.config.projector,
     )
     return end.converged and problem.checker.is_valid(end.q, "approach")
 
@@ -107,7 +111,7 @@ def compute_approach(
         )
         cs.constraints = (c,)
         if k > 0:
-            result = project(cs, q, arm, problem.bounds, problem.config.projector)
+            result = project(cs, q, arm, problem.servo_bounds, problem.config.projector)
             if not result.converged:
                 return None
             q = result.q

@@ -59,6 +59,7 @@ class PlanningProblem:
         graph: The constraint graph.
         checker: Collision checker on `model`.
         bounds: Joint position limits.
+        servo_bounds: Tighter limits for pre-grasp and approach configurations.
         q_start: (nq,) start configuration (arm folded).
         home: (n_actuated,) folded posture, actuated-joint order.
         postures: The scenario's other named postures (name, (n_actuated,)), in file order:
@@ -79,6 +80,7 @@ class PlanningProblem:
     graph: ConstraintGraph
     checker: CollisionChecker
     bounds: JointBounds
+    servo_bounds: JointBounds
     q_start: npt.NDArray[np.float64]
     home: npt.NDArray[np.float64]
     postures: tuple[tuple[str, npt.NDArray[np.float64]], ...]

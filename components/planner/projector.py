@@ -76,6 +76,15 @@ class JointBounds(NamedTuple):
             np.asarray(model.upperPositionLimit)[q_index],
         )
 
+    def shrunk(
+        self, margin_rad: float, margin_m: float, prismatic: npt.NDArray[np.bool_]
+    ) -> JointBounds:
+        """The same bounds moved inwards by a margin (never past the middle of the range)."""
+        margin = np.where(prismatic, margin_m, margin_rad)
+        half = 0.5 * (self.upper - self.lower)
+        margin = np.minimum(margin, 0.45 * half)
+        return JointBounds(self.q_index, self.v_index, self.lower + margin, self.upper - margin)
+
     def clip(self, q: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         q = q.copy()
         q[self.q_index] = np.clip(q[self.q_index], self.lower, self.upper)

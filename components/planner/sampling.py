@@ -89,7 +89,9 @@ def sample_pregrasp(
     best = 0
     for attempt in range(attempts):
         seed = pregrasp_seed(problem, handle, q_current, rng, free_base, attempt, attempts)
-        first = project(pre, seed.q, body[seed.move_base], problem.bounds, problem.config.projector)
+        first = project(
+            pre, seed.q, body[seed.move_base], problem.servo_bounds, problem.config.projector
+        )
         if not first.converged:
             continue
         best = max(best, 1)

@@ -164,13 +164,17 @@ def build_problem(scenario: Scenario, config: PlannerConfig = DEFAULT_CONFIG) ->
     exact_only = [p for p in pairs if _FINGER.match(p[0]) or _FINGER.match(p[1])]
     checker = CollisionChecker(model, geom, groups, pairs, config.collision, exact_only)
     v_max, a_max = _limits(robot, config)
+    bounds = JointBounds.from_model(model)
     cam = scenario.camera
     return PlanningProblem(
         robot=robot,
         model=model,
         graph=build_constraint_graph(scenario_graph_spec(scenario, config)),
         checker=checker,
-        bounds=JointBounds.from_model(model),
+        bounds=bounds,
+        servo_bounds=bounds.shrunk(
+            config.servo_margin_rad, config.servo_margin_m, _prismatic(model, bounds)
+        ),
         q_start=q_start,
         home=np.array(scenario.robot.home),
         postures=tuple(
@@ -190,3 +194,8 @@ def build_problem(scenario: Scenario, config: PlannerConfig = DEFAULT_CONFIG) ->
         a_max=a_max,
         config=config,
     )
+
+
+def _prismatic(model: pin.Model, bounds: JointBounds) -> npt.NDArray[np.bool_]:
+    kinds = {j.idx_q: j.shortname() for j in model.joints[1:]}
+    return np.array(["Prismatic" in kinds[int(i)] for i in bounds.q_index])
