@@ -23,8 +23,9 @@ test: setup
 test-unit: setup
 	$(PY) -m pytest -q -p no:cacheprovider
 
+# The main job: the whole system deburrs every hole of the default scenario in simulation.
 demo: setup
-	$(PY) -m orchestrator demo
+	$(PY) -m orchestrator launch scenarios/deburring.toml
 
 bench: setup
 	$(PY) bench/bus.py

@@ -32,6 +32,7 @@ class PlannerConfig:
         base_yaw_rate_rad_s: Base angular speed limit.
         base_accel: Base linear (m/s²) and angular (rad/s²) acceleration limit.
         fov_margin: Tag corners must lie inside this fraction of the image half-size.
+        max_tag_view_angle_deg: A tool tag seen more obliquely than this does not count.
         servo_margin_rad / servo_margin_m: Pre-grasp and approach configurations keep every
             revolute (prismatic) joint this far from its limits, so that the visual-servoing
             controller has room to correct the base localisation error (centimetres).
@@ -58,6 +59,7 @@ class PlannerConfig:
     base_yaw_rate_rad_s: float = 0.6
     base_accel: float = 0.5
     fov_margin: float = 0.9
+    max_tag_view_angle_deg: float = 65.0
     servo_margin_rad: float = 0.25
     servo_margin_m: float = 0.04
     collision: CollisionConfig = field(default_factory=CollisionConfig)

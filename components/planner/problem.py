@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -49,6 +50,13 @@ class CameraModel:
     size_px: tuple[int, int]
 
 
+class ToolTag(NamedTuple):
+    """A tag on the tool: its frame in the model (z out of the face) and its size (m)."""
+
+    frame_id: int
+    size_m: float
+
+
 @dataclass(frozen=True, eq=False)
 class PlanningProblem:
     """Everything the search needs, built once per scenario (read-only afterwards).
@@ -70,6 +78,7 @@ class PlanningProblem:
         camera: The head camera.
         look_target_frame_id: World-fixed frame at the centre of the part's tags.
         tag_corners_world: (n, 3) corners of the part's tags in the world, in metres.
+        tool_tags: The tool's tags (frames on the robot): vision must see them too.
         v_max: (nv,) velocity limits used by the time parameterisation.
         a_max: (nv,) acceleration limits.
         config: Planner settings.
@@ -90,6 +99,7 @@ class PlanningProblem:
     camera: CameraModel
     look_target_frame_id: int
     tag_corners_world: npt.NDArray[np.float64]
+    tool_tags: tuple[ToolTag, ...]
     v_max: npt.NDArray[np.float64]
     a_max: npt.NDArray[np.float64]
     config: PlannerConfig

@@ -31,22 +31,45 @@ class SampleOutcome(NamedTuple):
     failed_stage: str
 
 
-def tags_visible(problem: PlanningProblem, q: npt.NDArray[np.float64]) -> bool:
-    """All part tag corners in front of the camera and inside the image (with margin)."""
-    cs = ConstraintSet(problem.model, ())
-    cs.compute(q)
-    T_wc = cs.data.oMf[problem.camera.frame_id]
+def _in_image(problem: PlanningProblem, T_wc: object, points: npt.NDArray[np.float64]) -> bool:
     fx, fy, cx, cy = problem.camera.intrinsics
     w, h = problem.camera.size_px
     m = problem.config.fov_margin
-    for p in problem.tag_corners_world:
-        u = T_wc.actInv(p)
+    for p in points:
+        u = T_wc.actInv(p)  # type: ignore[attr-defined]
         if u[2] <= 0.05:
             return False
         px, py = fx * u[0] / u[2] + cx, fy * u[1] / u[2] + cy
         if abs(px - cx) > m * w / 2 or abs(py - cy) > m * h / 2:
             return False
     return True
+
+
+def _tool_tag_seen(
+    problem: PlanningProblem, cs: ConstraintSet, frame_id: int, size_m: float
+) -> bool:
+    """A tool tag is seen when its corners are in the image and it faces the camera."""
+    T_wt = cs.data.oMf[frame_id]
+    T_wc = cs.data.oMf[problem.camera.frame_id]
+    to_camera = T_wc.translation - T_wt.translation
+    facing = float(T_wt.rotation[:, 2] @ to_camera) / float(np.linalg.norm(to_camera))
+    if facing < np.cos(np.radians(problem.config.max_tag_view_angle_deg)):
+        return False
+    s = size_m / 2
+    corners = np.array(
+        [T_wt.act(np.array([x, y, 0.0])) for x, y in ((-s, s), (s, s), (s, -s), (-s, -s))]
+    )
+    return _in_image(problem, T_wc, corners)
+
+
+def tags_visible(problem: PlanningProblem, q: npt.NDArray[np.float64]) -> bool:
+    """Vision can servo at q: every part tag corner is in the image (with margin) and every
+    tool tag is in the image and faces the camera (so the tool's pose is measured too)."""
+    cs = ConstraintSet(problem.model, ())
+    cs.compute(q)
+    if not _in_image(problem, cs.data.oMf[problem.camera.frame_id], problem.tag_corners_world):
+        return False
+    return all(_tool_tag_seen(problem, cs, t.frame_id, t.size_m) for t in problem.tool_tags)
 
 
 def sample_pregrasp(
@@ -106,6 +129,6 @@ def sample_pregrasp(
             continue
         best = max(best, 3)
         line = compute_approach(problem, handle, q)
-        if line is not None:
+        if line is not None and tags_visible(problem, line.q[-1]):
             return SampleOutcome(PregraspSample(q, line), "")
     return SampleOutcome(None, STAGES[best])

@@ -12,7 +12,7 @@ from components.planner.collision import CollisionChecker, build_geometry
 from components.planner.config import DEFAULT_CONFIG, PlannerConfig
 from components.planner.constraint_graph import build_constraint_graph
 from components.planner.graph_spec import GraphSpec, Gripper, Handle, ObjectSpec
-from components.planner.problem import CameraModel, HandleFrame, PlanningProblem
+from components.planner.problem import CameraModel, HandleFrame, PlanningProblem, ToolTag
 from components.planner.projector import JointBounds
 from components.planner.self_collision import (
     derive_self_collision_pairs,
@@ -190,6 +190,10 @@ def build_problem(scenario: Scenario, config: PlannerConfig = DEFAULT_CONFIG) ->
         ),
         look_target_frame_id=int(look),
         tag_corners_world=corners,
+        tool_tags=tuple(
+            ToolTag(int(model.getFrameId(f"{scenario.tool.name}_tag_{t.id}")), t.size_m)
+            for t in scenario.tool.tags
+        ),
         v_max=v_max,
         a_max=a_max,
         config=config,
