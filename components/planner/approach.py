@@ -6,6 +6,7 @@ from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
+import pinocchio as pin
 
 from components.planner.constraints import ConstraintSet, RelativePoseConstraint
 from components.planner.problem import HandleFrame, PlanningProblem
@@ -123,4 +124,19 @@ def compute_approach(
         dq[free] = np.linalg.lstsq(J, np.array([0, 0, 1.0, 0, 0, 0]), rcond=None)[0]
         qs.append(q.copy())
         tangents.append(dq)
-    return ApproachLine(np.array(qs), np.array(tangents), s)
+    return ApproachLine(np.array(qs), _path_tangents(model, qs, s, np.array(tangents)), s)
+
+
+def _path_tangents(
+    model: object,
+    qs: list[npt.NDArray[np.float64]],
+    s: npt.NDArray[np.float64],
+    local: npt.NDArray[np.float64],
+) -> npt.NDArray[np.float64]:
+    """dq/ds consistent with the projected knots themselves (central differences; the
+    least-squares tangents at the two ends): between dense knots the cubic Hermite then
+    stays on the line to ~1e-6, where tangents that ignore the knots' own path did not."""
+    out = local.copy()
+    for k in range(1, len(qs) - 1):
+        out[k] = pin.difference(model, qs[k - 1], qs[k + 1]) / (s[k + 1] - s[k - 1])
+    return out

@@ -48,7 +48,7 @@ class PlannerConfig:
     base_resolution_m: float = 0.02
     turning_radius_m: float = 0.1
     base_distance_m: tuple[float, float] = (0.45, 0.85)
-    approach_step_m: float = 0.005
+    approach_step_m: float = 0.0025
     approach_speed_m_s: float = 0.03
     approach_accel_m_s2: float = 0.05
     insertion_margin_m: float = 0.005
