@@ -4,7 +4,7 @@ Commands:
     demo                  the smallest real run (recorder + two components), then `info`
     info RUN.mcap         what a recording holds: channels, schemas, counts, time span, gaps
     view RUN.mcap         show a recording in Rerun (--save RUN.rrd, --no-images, --image-every N)
-    replay RUN.mcap --swap C [--out NEW.mcap] [--set k=v] [--atol X] [--live]
+    replay RUN.mcap --swap C [--out NEW.mcap] [--set k=v] [--atol X] [--live] [--until S]
                           re-run one component against a recording, report the first divergence
     plan SCENARIO --out PLAN.msgpack [--seed N]
                           plan the scenario's task, print its parts, write the Plan message
@@ -83,7 +83,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "replay":
         from orchestrator.replay_cli import replay_command
 
-        return replay_command(args.recording, args.swap, args.out, args.sets, args.atol, args.live)
+        return replay_command(
+            args.recording, args.swap, args.out, args.sets, args.atol, args.live, args.until_s
+        )
     if args.command == "info":
         from orchestrator.recording_info import describe, format_info
 

@@ -19,6 +19,7 @@ def replay_command(
     sets: Sequence[str] = (),
     atol: float = 0.0,
     live: bool = False,
+    until_s: float | None = None,
 ) -> int:
     """Replay `swap` against `recording`, print the report, return the exit code.
 
@@ -26,7 +27,8 @@ def replay_command(
         0 identical (within `atol`); 1 differs; 2 cannot replay (the message says why);
         3 identical as far as a truncated recording goes.
     """
-    options = ReplayOptions(sets=tuple(sets), atol=atol, out=out, live=live)
+    until_ns = None if until_s is None else round(until_s * 1e9)
+    options = ReplayOptions(sets=tuple(sets), atol=atol, out=out, live=live, until_ns=until_ns)
     try:
         report = replay_recording(Path(recording), swap, options)
     except ReplayError as exc:
@@ -48,3 +50,5 @@ def add_replay_parser(sub: object) -> None:
                    help="override a config value (JSON, dotted keys)")  # fmt: skip
     p.add_argument("--atol", type=float, default=0.0, help="absolute tolerance for floats")
     p.add_argument("--live", action="store_true", help="run the component as a real process")
+    p.add_argument("--until", dest="until_s", type=float, default=None, metavar="SECONDS",
+                   help="replay only the ticks up to this simulation time")  # fmt: skip

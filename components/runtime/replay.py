@@ -49,6 +49,8 @@ class ReplayOptions:
         out: Write a new recording with the swapped component's outputs here.
         live: Run the component as a real process on Zenoh instead of in this process.
         step_timeout_s: Live only: how long one step may take before giving up (s).
+        until_ns: Replay only the steps of ticks at or before this simulation time (ns);
+            the outputs of later steps are not checked. None: the whole recording.
     """
 
     sets: tuple[str, ...] = ()
@@ -56,6 +58,7 @@ class ReplayOptions:
     out: Path | None = None
     live: bool = False
     step_timeout_s: float = 60.0
+    until_ns: int | None = None
 
 
 class InProcessExecutor:
@@ -156,13 +159,14 @@ def replay_component(
     *,
     atol: float = 0.0,
     writer: ReplayWriter | None = None,
+    until_ns: int | None = None,
 ) -> tuple[Comparison, ReplayStream]:
     """The replay pass for a built component and an executor (lower level than
     `replay_recording`; benchmarks and tests use it to wrap the component)."""
     topics = topics_of(component)
     check_recording(log, topics)
     comparison = Comparison(atol=atol)
-    stream = ReplayStream(log, topics, executor, comparison, writer)
+    stream = ReplayStream(log, topics, executor, comparison, writer, until_ns)
     stream.run()
     return comparison, stream
 
@@ -184,6 +188,8 @@ def replay_recording(path: Path, name: str, options: ReplayOptions | None = None
         notes.append(f"{name} is marked replay = 'substitute': it may not reproduce its outputs")
     if opts.sets:
         notes.append(f"config overrides: {', '.join(opts.sets)}")
+    if opts.until_ns is not None:
+        notes.append(f"replayed up to {opts.until_ns / 1e9:.3f} s of simulation time (--until)")
     writer = _writer(log, record, opts) if opts.out is not None else None
     started = time.monotonic()
     try:
@@ -191,12 +197,10 @@ def replay_recording(path: Path, name: str, options: ReplayOptions | None = None
             from components.runtime.replay_live import LiveExecutor
 
             with LiveExecutor(record, log, component, opts.step_timeout_s) as live:
-                comparison, stream = replay_component(log, component, live, atol=opts.atol,
-                                                      writer=writer)  # fmt: skip
+                comparison, stream = _run(log, component, live, opts, writer)
         else:
             executor = InProcessExecutor(component, seed)
-            comparison, stream = replay_component(log, component, executor, atol=opts.atol,
-                                                  writer=writer)  # fmt: skip
+            comparison, stream = _run(log, component, executor, opts, writer)
     finally:
         if writer is not None:
             writer.close(_replay_metadata(record, opts))
@@ -213,6 +217,18 @@ def replay_recording(path: Path, name: str, options: ReplayOptions | None = None
         out=opts.out,
         notes=tuple(notes),
         wall_s=time.monotonic() - started,
+    )
+
+
+def _run(
+    log: McapLog,
+    component: Component[Any],
+    executor: StepExecutor,
+    opts: ReplayOptions,
+    writer: ReplayWriter | None,
+) -> tuple[Comparison, ReplayStream]:
+    return replay_component(
+        log, component, executor, atol=opts.atol, writer=writer, until_ns=opts.until_ns
     )
 
 

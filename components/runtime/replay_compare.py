@@ -55,6 +55,7 @@ class Comparison:
     _recorded: dict[tuple[str, int], _Pending] = field(default_factory=dict)
     _new: dict[tuple[str, int], _Pending] = field(default_factory=dict)
     _expected: dict[tuple[str, int], tuple[int, int]] = field(default_factory=dict)
+    _unseen: set[tuple[str, int]] = field(default_factory=set)
     _first_position: int = 0
 
     @property
@@ -65,15 +66,27 @@ class Comparison:
         """The recorded trace of `step` says it produced these (topic, seq), in this order."""
         for position, ref in enumerate(refs):
             self._expected[ref] = (step, position)
+            self._unseen.add(ref)
 
     def add_recorded(self, topic: str, seq: int, payload: bytes, stamp_ns: int) -> None:
         """A recorded output (or step trace) of the swapped component."""
+        self._unseen.discard((topic, seq))
         new = self._new.pop((topic, seq), None)
         order = self._expected.get((topic, seq), (1 << 62, 0))
         if new is None:
             self._recorded[(topic, seq)] = _Pending(payload, stamp_ns, order)
         else:
             self._compare(topic, seq, _Pending(payload, stamp_ns, order), new)
+
+    @property
+    def waiting(self) -> bool:
+        """Replayed outputs wait for their recorded counterpart, or outputs listed in the
+        recorded traces have not been read yet."""
+        return bool(self._new) or bool(self._unseen)
+
+    def skip_recorded(self, topic: str) -> None:
+        """A recorded output of a step the replay does not run (after its end): unchecked."""
+        self.unverified[topic] += 1
 
     def add_new(self, step: int, position: int, topic: str, seq: int, payload: bytes,
                 stamp_ns: int) -> None:  # fmt: skip

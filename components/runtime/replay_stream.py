@@ -63,11 +63,13 @@ class _Step(NamedTuple):
 
 @dataclass
 class StreamOutcome:
-    """What the pass did: steps replayed, traces found, and why it stopped early (if so)."""
+    """What the pass did: steps replayed, traces found, why it stopped early (if so), and
+    how many recorded steps lie after the requested end (`until_ns`) and were not run."""
 
     steps: int = 0
     traces: int = 0
     stalled: str = ""
+    beyond_until: int = 0
 
 
 class ReplayStream:
@@ -80,8 +82,11 @@ class ReplayStream:
         executor: StepExecutor,
         comparison: Comparison,
         writer: ReplayWriter | None = None,
+        until_ns: int | None = None,
     ) -> None:
+        """`until_ns`: run only the steps of ticks at or before it (sim time, ns); None: all."""
         self.log = log
+        self.until_ns = until_ns
         self.topics = topics
         self.executor = executor
         self.comparison = comparison
@@ -98,26 +103,47 @@ class ReplayStream:
         for message in self.log.iter_messages(wanted):
             if self.writer is not None and message.topic not in t.replaced:
                 self._copy(message)
-            if message.topic == t.trace:
-                self._add_trace(message)
-                self.comparison.add_recorded(
-                    message.topic, message.sequence, message.payload, message.publish_time_ns
-                )
-            elif message.topic in t.outputs:
-                self.comparison.add_recorded(
-                    message.topic, message.sequence, message.payload, message.publish_time_ns
-                )
-            elif message.topic in t.inputs:
-                if not self.outcome.stalled:
-                    self._inputs[(message.topic, message.sequence)] = message
-                    self._latest[message.topic] = message.sequence
-            else:
-                continue
-            self._advance()
+            if self._route(message):
+                self._advance()
+            if self._finished_early():
+                break
         if self._pending and not self.outcome.stalled:
             self.outcome.stalled = self._why_stalled(self._pending[0].trace)
         self.comparison.finish(self.outcome.steps)
         return self.outcome
+
+    def _route(self, message: RecordedMessage) -> bool:
+        """Take one recorded message of the swapped component's topics; False if not one."""
+        t = self.topics
+        if message.topic == t.trace:
+            self._add_trace(message)
+        elif message.topic in t.inputs:
+            if not self.outcome.stalled and not self.outcome.beyond_until:
+                self._inputs[(message.topic, message.sequence)] = message
+                self._latest[message.topic] = message.sequence
+            return True
+        elif message.topic not in t.outputs:
+            return False
+        if self._after_until(message.publish_time_ns):
+            self.comparison.skip_recorded(message.topic)  # not replayed: not kept either
+        else:
+            self.comparison.add_recorded(
+                message.topic, message.sequence, message.payload, message.publish_time_ns
+            )
+        return True
+
+    def _after_until(self, stamp_ns: int) -> bool:
+        return self.until_ns is not None and stamp_ns > self.until_ns
+
+    def _finished_early(self) -> bool:
+        """Past `until_ns` with every replayed step run and matched: the rest is not needed
+        (unless the whole file is being rewritten)."""
+        return (
+            self.writer is None
+            and self.outcome.beyond_until > 0
+            and not self._pending
+            and not self.comparison.waiting
+        )
 
     def _copy(self, m: RecordedMessage) -> None:
         assert self.writer is not None
@@ -139,6 +165,10 @@ class ReplayStream:
         except SchemaError as exc:
             raise ReplayError(f"cannot read a step trace of the recording: {exc}") from None
         assert isinstance(trace, StepTrace)
+        if self.outcome.beyond_until or self._after_until(trace.now_ns):
+            self.outcome.beyond_until += 1  # steps run in trace order: all later ones too
+            self.outcome.traces += 1
+            return
         expected = self.outcome.traces
         if trace.header.seq != expected:
             raise ReplayError(

@@ -29,6 +29,7 @@ SHOWN: Final = (
     "sim/image",
     "sim/faults",
     "vision/tag_detections",
+    "vision/object_poses",
     "planner/plan",
     "controller/task_errors",
     "fsm/state",

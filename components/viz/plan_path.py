@@ -32,8 +32,11 @@ def sample_plan(
     """Per part: (tool-tip positions (n, 3), base positions (n, 3)) along the plan.
 
     Raises:
-        PlanError: If the trajectory's configuration size is not the model's.
+        PlanError: If the plan's joints or configuration size are not the model's.
     """
+    names = tuple(msg.trajectory.joint_names)
+    if names and names != tuple(robot.spec.actuated_joints):
+        raise PlanError(f"plan joints {names} differ from the model's {robot.spec.actuated_joints}")
     trajectory = trajectory_from_msg(msg.trajectory)
     if trajectory.q.shape[1] != robot.model.nq:
         raise PlanError(

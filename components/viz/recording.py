@@ -96,7 +96,8 @@ def from_recording(
     stream = open_stream(run_id, save=save, spawn=spawn)
     sink = RerunSink(stream, found, options)
     stats = ConversionStats(scenario=found.name if found else "")
-    for recorded in log.iter_messages():
+    shown = [topic for topic in log.topics() if sink.shows(topic)]
+    for recorded in log.iter_messages(shown):  # the others are neither copied nor decoded
         try:
             message = recorded.decode()
         except SchemaError:

@@ -12,6 +12,8 @@ Entity tree::
     world/robot_believed/...            believed robot (odometry + encoders), tinted
     world/objects/<name>[/...]          part (plate, holes, tags), drill, obstacles, tool tip
     world/camera/<camera>[/image|/tags] pinhole, images, detected tag outlines
+    world/measured/<object>[/shape]     vision's measured poses (through the true camera)
+    vision/<object>/{position_m,angle_rad}  vision's error against the truth
     plan/tool_tip/{planned,executed}    tool-tip paths; plan/base/planned
     errors/<task>/level_<l>/{linear_m,angular_rad}
     fsm/state, fsm/part_index
@@ -31,17 +33,22 @@ from bus_schemas import (
     CameraImage,
     Event,
     Fault,
+    GroundTruth,
     Message,
     Plan,
     PlanFailed,
     Pose2D,
+    TaskErrors,
 )
 from components.robot_model import RobotModel, build_robot_model, tiago_spec
 from components.scenario import Scenario
 from components.viz import camera, plan_path, scene, status
+from components.viz.blueprint import default_blueprint
 from components.viz.columns import TIMELINE, ColumnBuffer
+from components.viz.measured import MeasuredLog
 from components.viz.options import SinkOptions
 from components.viz.robots import BELIEVED_ROOT, RobotFrames, RobotLog
+from components.viz.truth import TruthHistory, camera_object
 
 log = logging.getLogger(__name__)
 
@@ -92,18 +99,25 @@ class RerunSink:
         self.robots = RobotLog(stream, self.columns, self.robot, self.options, self.frames)
         self.cameras = camera.CameraLog(self.options)
         self.fsm = status.FsmLog(self.options.robot_period_ns)
+        self.errors = status.TaskErrorLog()
+        self.truth = TruthHistory()
+        self.measured = MeasuredLog(stream, self.columns, scenario)
         self.counts: Counter[str] = Counter()
+        self.tasks: dict[str, bool] = {}
         self._start = Pose2D(0.0, 0.0, 0.0)
+        self._stamp_ns: int | None = None
+        self._part_pose: tuple[float, ...] = ()
         if scenario is not None:
             self._log_scenario(scenario)
         self._handlers: dict[str, Callable[[str, Message], None]] = {
             "sim/joint_state": lambda t, m: self.robots.joint_state(m, self._start),
-            "sim/ground_truth": lambda t, m: self.robots.ground_truth(m),
+            "sim/ground_truth": lambda t, m: self._ground_truth(m),
             "sim/image": lambda t, m: self._image(m),
             "sim/faults": lambda t, m: status.log_sampled_faults(stream, m),
             "vision/tag_detections": lambda t, m: camera.log_tag_detections(stream, m),
+            "vision/object_poses": lambda t, m: self.measured.object_poses(m, self.truth),
             "planner/plan": lambda t, m: self._plan(m),
-            "controller/task_errors": lambda t, m: status.log_task_errors(self.columns, m),
+            "controller/task_errors": lambda t, m: self._task_errors(m),
             "fsm/state": lambda t, m: self.fsm.handle(stream, self.columns, m),
         }
 
@@ -112,10 +126,7 @@ class RerunSink:
         self._start = Pose2D(start.x_m, start.y_m, start.yaw_rad)
         scene.log_static_scene(self.stream, scenario)
         self._at(0)
-        part = scenario.part
-        T = part.pose.matrix()
-        self.stream.log(f"{scene.OBJECTS}/{part.name}", rr.Transform3D(translation=T[:3, 3],
-                        mat3x3=T[:3, :3]))  # fmt: skip
+        self._log_part(scenario.part.pose.matrix())
         if self.options.believed_robot:
             holder = self.robot.model.frames[self.robot.frame_id(scenario.tool.holder_frame)]
             body = self.robots.believed.bodies[holder.parentJoint]
@@ -126,24 +137,58 @@ class RerunSink:
             scene.log_tool(self.stream, scenario.tool, root)
 
     def _at(self, stamp_ns: int) -> None:
-        self.stream.set_time(TIMELINE, duration=np.timedelta64(stamp_ns, "ns"))
+        if stamp_ns != self._stamp_ns:  # most messages of a tick share its stamp
+            self.stream.set_time(TIMELINE, duration=np.timedelta64(stamp_ns, "ns"))
+            self._stamp_ns = stamp_ns
+
+    def shows(self, topic: str) -> bool:
+        """Whether messages of `topic` are drawn (the others are ignored by `handle`)."""
+        return topic in self._handlers or topic.endswith(("/event", "/fault"))
 
     def handle(self, topic: str, message: Message) -> None:
         """Log one message of `topic` (topics the viewer does not show are ignored)."""
-        self._at(message.header.stamp_ns)
         handler = self._handlers.get(topic)
         if handler is not None:
+            self._at(message.header.stamp_ns)
             handler(topic, message)
         elif isinstance(message, Event):
+            self._at(message.header.stamp_ns)
             status.log_event(self.stream, topic.split("/", 1)[0], message)
         elif isinstance(message, Fault):
+            self._at(message.header.stamp_ns)
             status.log_fault(self.stream, topic.split("/", 1)[0], message)
         else:
             return
         self.counts[topic] += 1
 
+    def _ground_truth(self, msg: GroundTruth) -> None:
+        self.truth.add(msg)
+        self.robots.ground_truth(msg)
+        if self.scenario is not None:
+            T = self.truth.pose(self.scenario.part.name, msg.header.stamp_ns)
+            if T is not None:
+                self._log_part(T)
+
+    def _log_part(self, T: np.ndarray) -> None:
+        """The part's pose (nominal, then true), logged only when it changes."""
+        key = tuple(np.round(T[:3].ravel(), 9))
+        if self.scenario is None or key == self._part_pose:
+            return
+        self._part_pose = key
+        self.stream.log(f"{scene.OBJECTS}/{self.scenario.part.name}",
+                        rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]))  # fmt: skip
+
+    def _task_errors(self, msg: TaskErrors) -> None:
+        self.errors.handle(self.columns, msg)
+        new = {t.name: t.measured for t in msg.tasks if t.name not in self.tasks}
+        if new:  # one error plot per task: the layout grows with the tasks seen
+            self.tasks.update(new)
+            self.stream.send_blueprint(default_blueprint(tasks=sorted(self.tasks.items())))
+
     def _image(self, msg: CameraImage) -> None:
-        T = self.robots.T_world_camera
+        T = self.truth.pose(camera_object(msg.camera), msg.header.stamp_ns)
+        if T is None:
+            T = self.robots.T_world_camera
         if T is not None:
             self.columns.transform(camera.camera_entity(msg.camera), msg.header.stamp_ns, T)
         self.cameras.image(self.stream, msg)

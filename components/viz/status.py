@@ -17,12 +17,30 @@ def error_entity(task: str, level: int, part: str) -> str:
     return f"{ERRORS}/{task}/level_{level}/{part}"
 
 
-def log_task_errors(columns: ColumnBuffer, msg: TaskErrors) -> None:
-    """Linear and angular error norms of every task, per task and level."""
-    stamp = msg.header.stamp_ns
-    for task in msg.tasks:
-        columns.scalar(error_entity(task.name, task.level, "linear_m"), stamp, task.linear_norm)
-        columns.scalar(error_entity(task.name, task.level, "angular_rad"), stamp, task.angular_norm)
+class TaskErrorLog:
+    """Linear and angular error norms of every task, per task and level, as time series.
+
+    A task leaves the hierarchy between parts (the servoing task outside approaches): on the
+    first tick without it its series get a NaN, which the plot draws as a gap rather than a
+    line across the parts where the task was not there.
+    """
+
+    def __init__(self) -> None:
+        self._present: set[tuple[str, int]] = set()
+
+    def handle(self, columns: ColumnBuffer, msg: TaskErrors) -> None:
+        stamp = msg.header.stamp_ns
+        present = set()
+        for task in msg.tasks:
+            present.add((task.name, task.level))
+            columns.scalar(error_entity(task.name, task.level, "linear_m"), stamp,
+                           task.linear_norm)  # fmt: skip
+            columns.scalar(error_entity(task.name, task.level, "angular_rad"), stamp,
+                           task.angular_norm)  # fmt: skip
+        for name, level in sorted(self._present - present):
+            for part in ("linear_m", "angular_rad"):
+                columns.scalar(error_entity(name, level, part), stamp, float("nan"))
+        self._present = present
 
 
 class FsmLog:

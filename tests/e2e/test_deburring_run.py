@@ -21,7 +21,9 @@ from orchestrator.recording_info import describe
 pytestmark = [pytest.mark.e2e, pytest.mark.sim]
 
 SCENARIO = Path("scenarios/deburring.toml")
-REDUCED = ('fsm.goal=["h1"]', "sim.image_width_px=320", "sim.image_height_px=240")
+# One hole; the head camera keeps its 640x480: at 320x240 the drill's 4 cm tags are too few
+# pixels for the millimetre the hole needs (measured: 4.6 mm lateral error, no convergence).
+REDUCED = ('fsm.goal=["h1"]',)
 TOPICS = ("sim/joint_state", "controller/command", "vision/object_poses", "fsm/state")
 
 

@@ -112,11 +112,12 @@ def test_poses_found_and_stamped_with_the_image_stamp(component, grey_images) ->
     state, (out,) = _run(component, [_image(grey_images["both"], 3 * PERIOD_NS)])
     (dets,), (poses,) = _of(out, TagDetections), _of(out, ObjectPoses)
     assert dets.header.stamp_ns == poses.header.stamp_ns == 3 * PERIOD_NS
-    assert [d.tag_id for d in dets.detections] == [0, 1, 2, 3, 10] and dets.unknown_ids == ()
+    every_tag = sorted(load_scenario(SCENARIO).tag_map())
+    assert [d.tag_id for d in dets.detections] == every_tag and dets.unknown_ids == ()
     assert poses.frame == "xtion_rgb_optical_frame" and not poses.image_dropped
     found = {o.name: o for o in poses.objects}
     assert set(found) == {"part", "drill"}
-    assert found["part"].n_tags == 4 and found["drill"].tag_ids == (10,)
+    assert found["part"].n_tags == 4 and found["drill"].tag_ids == (10, 11)
     # four tags: sub-millimetre; one 4 cm tag at 0.7 m: a few mm and about a degree
     for name, T_true, tol_mm, tol_deg in (
         ("part", T_CAM_PART, 1.0, 0.2),
