@@ -1,8 +1,10 @@
 """Viewer conversion benchmark: seconds and .rrd size for a run, with and without images.
 
-Usage: ``python bench/viz.py [RUN.mcap] [--repeats N]``. Without a recording, a synthetic one of
-realistic length is written first (60 s, 200 Hz joint states/truth/errors/FSM, 10 Hz 640x480
-images). Prints the median of N conversions per setting (the machine is shared: noisy).
+Usage: ``python bench/viz.py [--recording RUN.mcap] [--repeats N]``, e.g. on a real run made by
+``python -m orchestrator launch scenarios/deburring.toml --out DIR``: ``--recording
+DIR/run.mcap``. Without a recording, a synthetic one of realistic length is written first (60 s,
+200 Hz joint states/truth/errors/FSM, 10 Hz 640x480 images). Prints the median of N
+conversions per setting (the machine is shared: noisy).
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ SETTINGS = {
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("recording", type=Path, nargs="?", default=None)
+    p.add_argument("--recording", type=Path, default=None, help="a run's MCAP file")
     p.add_argument("--repeats", type=int, default=3)
     args = p.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
@@ -39,6 +41,7 @@ def main() -> None:
             print(f"synthetic recording: {sum(counts.values())} messages, "
                   f"{recording.stat().st_size / 1e6:.1f} MB, written in "
                   f"{time.perf_counter() - t:.1f} s")  # fmt: skip
+        print(f"{recording.name}: {recording.stat().st_size / 1e6:.0f} MB")
         for name, options in SETTINGS.items():
             seconds, size = [], 0
             for i in range(args.repeats):

@@ -217,6 +217,7 @@ def replay_recording(path: Path, name: str, options: ReplayOptions | None = None
         out=opts.out,
         notes=tuple(notes),
         wall_s=time.monotonic() - started,
+        until_ns=opts.until_ns,
     )
 
 

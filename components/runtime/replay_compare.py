@@ -84,10 +84,6 @@ class Comparison:
         recorded traces have not been read yet."""
         return bool(self._new) or bool(self._unseen)
 
-    def skip_recorded(self, topic: str) -> None:
-        """A recorded output of a step the replay does not run (after its end): unchecked."""
-        self.unverified[topic] += 1
-
     def add_new(self, step: int, position: int, topic: str, seq: int, payload: bytes,
                 stamp_ns: int) -> None:  # fmt: skip
         """An output of the replayed step `step` (the step trace with the last position)."""

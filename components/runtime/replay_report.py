@@ -36,6 +36,7 @@ class ReplayReport:
         out: The new recording, if one was written.
         notes: Anything else worth saying (e.g. a component marked ``substitute``).
         wall_s: Wall time of the replay pass (s).
+        until_ns: The replay's requested end (sim time, ns), None for the whole recording.
     """
 
     recording: Path
@@ -50,6 +51,7 @@ class ReplayReport:
     out: Path | None = None
     notes: tuple[str, ...] = ()
     wall_s: float = 0.0
+    until_ns: int | None = None
 
     @property
     def identical(self) -> bool:
@@ -97,9 +99,15 @@ def format_report(report: ReplayReport) -> str:
         if c.unverified[key]:
             parts.append(f"{c.unverified[key]} not checked (absent from the recording)")
         lines.append(f"  {key}: {', '.join(parts)}")
-    lines.append(
-        f"  {report.steps} of {report.traces} recorded steps replayed in {report.wall_s:.3f} s"
-    )
+    if report.until_ns is None:
+        lines.append(
+            f"  {report.steps} of {report.traces} recorded steps replayed in {report.wall_s:.3f} s"
+        )
+    else:
+        lines.append(
+            f"  {report.steps} recorded steps up to {report.until_ns / 1e9:.3f} s replayed in "
+            f"{report.wall_s:.3f} s; later ones not replayed nor checked"
+        )
     if report.out is not None:
         lines.append(f"  wrote {report.out}")
     return "\n".join(lines)

@@ -124,9 +124,7 @@ class ReplayStream:
             return True
         elif message.topic not in t.outputs:
             return False
-        if self._after_until(message.publish_time_ns):
-            self.comparison.skip_recorded(message.topic)  # not replayed: not kept either
-        else:
+        if not self._after_until(message.publish_time_ns):  # later: not replayed, not kept
             self.comparison.add_recorded(
                 message.topic, message.sequence, message.payload, message.publish_time_ns
             )

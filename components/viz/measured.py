@@ -81,8 +81,10 @@ class MeasuredLog:
                 T_true = truth.pose(obj.name, stamp)
                 if T_true is not None:
                     self._log_error(obj.name, stamp, T, T_true)
-        for name in sorted(self._shown - seen):
+        for name in sorted(self._shown - seen):  # out of sight: hide it, break its error lines
             self.stream.log(f"{MEASURED}/{name}", rr.Clear(recursive=True))
+            for series in ("position_m", "angle_rad"):
+                self.columns.scalar(f"{VISION}/{name}/{series}", stamp, float("nan"))
         self._shown = seen
 
     def _log_object(self, name: str, T: npt.NDArray[np.float64]) -> None:

@@ -2,7 +2,10 @@
 
 Not a simulation: the robot follows a made-up three-part plan exactly (the truth), the
 believed robot is the truth plus a base offset and encoder offsets, the errors decay
-exponentially, images are a moving gradient. Every message is a real bus message, written
+exponentially, images are a moving gradient; vision measures the part in every image and
+the drill in four out of five, `VISION_OFFSET_M` off along the camera's x axis. Ground-truth
+objects are named as the simulator names them (``drill_tip``, ``drill``, ``part``,
+``hole:<name>``, ``camera:head``). Every message is a real bus message, written
 with the recorder's own writer.
 """
 
@@ -26,6 +29,8 @@ from bus_schemas import (
     JointState,
     Message,
     NamedPose,
+    ObjectPose,
+    ObjectPoses,
     Plan,
     PlanPart,
     PlanRequest,
@@ -46,6 +51,8 @@ from components.viz.robot_visuals import RobotPoser
 
 BASE_OFFSET = (0.03, -0.02, 0.02)  # believed - true: m, m, rad
 ENCODER_OFFSET_RAD = 0.002
+VISION_OFFSET_M = 0.002  # measured - true, along the camera's x axis
+SERVO_TASK = "gripper_in_handle"
 KINDS = ("transit", "transit", "approach")
 
 
@@ -107,13 +114,18 @@ def _state_messages(
 ) -> None:  # fmt: skip
     (x, y, yaw), joints = robot.split_q(q)
     poser.set_configuration(q)
-    tip = Pose.from_matrix(poser.frame_pose(scenario.tool.tip_frame))
-    tool = Pose.from_matrix(poser.frame_pose(scenario.tool.name))
+    part = scenario.part
+    named = {
+        scenario.tool.tip_frame: poser.frame_pose(scenario.tool.tip_frame),
+        scenario.tool.name: poser.frame_pose(scenario.tool.name),
+        part.name: part.pose.matrix(),
+        **{f"hole:{h.name}": part.T_world_hole(h.name) for h in part.holes},
+        "camera:head": poser.frame_pose(scenario.camera.frame),
+    }
     w.put("sim/ground_truth", GroundTruth(
         header=w.header("sim/ground_truth", t_ns), base_pose=Pose2D(x, y, yaw),
         joint_positions_rad=tuple(joints.tolist()),
-        objects=(NamedPose(scenario.tool.tip_frame, "world", tip),
-                 NamedPose(scenario.tool.name, "world", tool)),
+        objects=tuple(NamedPose(n, "world", Pose.from_matrix(T)) for n, T in named.items()),
     ))  # fmt: skip
     dx, dy, dyaw = BASE_OFFSET
     w.put("sim/joint_state", JointState(
@@ -128,7 +140,7 @@ def _control_messages(w: _Writer, part: int, part_t_s: float, t_ns: int, last: i
     tasks = [TaskError("base", 0, (0.01 * decay,), 0.01 * decay)]
     if KINDS[part] == "approach":
         e = (0.02 * decay, 0.0, 0.0, 0.03 * decay, 0.0, 0.0)
-        tasks.append(TaskError("tool_wrt_hole", 1, e, 0.02 * decay, 0.03 * decay, True))
+        tasks.append(TaskError(SERVO_TASK, 1, e, 0.02 * decay, 0.03 * decay, True))
     tasks.append(TaskError("posture", len(tasks), (0.05 * decay,), 0.05 * decay))
     w.put("controller/task_errors", TaskErrors(w.header("controller/task_errors", t_ns), part,
                                                tuple(tasks)))  # fmt: skip
@@ -138,6 +150,22 @@ def _control_messages(w: _Writer, part: int, part_t_s: float, t_ns: int, last: i
     if transition:
         w.put("controller/event", Event(w.header("controller/event", t_ns), "part_started",
                                         f"part {part}", {"part": float(part)}))  # fmt: skip
+
+
+def _object_poses(
+    w: _Writer, poser: RobotPoser, scenario: Scenario, k: int, t_ns: int
+) -> None:  # after the truth of the same tick, as in a real run
+    T_world_camera = poser.frame_pose(scenario.camera.frame)
+    seen = {scenario.part.name: scenario.part.pose.matrix()}
+    if k % 5:
+        seen[scenario.tool.name] = poser.frame_pose(scenario.tool.name)
+    objects = []
+    for name, T_world_object in seen.items():
+        T = np.linalg.inv(T_world_camera) @ T_world_object
+        T[0, 3] += VISION_OFFSET_M
+        objects.append(ObjectPose(name, Pose.from_matrix(T), 0.1, 2))
+    w.put("vision/object_poses", ObjectPoses(w.header("vision/object_poses", t_ns), "head",
+                                             scenario.camera.frame, tuple(objects)))  # fmt: skip
 
 
 def _camera_messages(w: _Writer, run: SyntheticRun, scenario: Scenario, k: int, t_ns: int) -> None:
@@ -189,6 +217,7 @@ def write_synthetic_recording(scenario_path: Path, out: Path, run: SyntheticRun)
         last_part = part
         if k % image_every == 0:
             _camera_messages(w, run, scenario, k // image_every, t_ns)
+            _object_poses(w, poser, scenario, k // image_every, t_ns)
         if k == n_ticks // 2:
             w.put("sim/fault", Fault(w.header("sim/fault", t_ns), "sim", "dropped_frame", "",
                                      "synthetic fault"))  # fmt: skip

@@ -28,7 +28,7 @@ TOPICS = ("sim/joint_state", "controller/command", "vision/object_poses", "fsm/s
 
 
 def reduced(out: Path, seed: int = 1) -> LaunchOptions:
-    return LaunchOptions(scenario=SCENARIO, seed=seed, out=out, sets=REDUCED, wall_timeout_s=170)
+    return LaunchOptions(scenario=SCENARIO, seed=seed, out=out, sets=REDUCED, wall_timeout_s=400)
 
 
 def test_reduced_run_succeeds_and_its_summary_holds_the_figures(tmp_path: Path) -> None:

@@ -11,28 +11,16 @@ import pytest
 from bus_schemas import TaskErrors
 from components.recorder.reader import McapLog
 from components.viz import SinkOptions, summarise_rrd
-from components.viz.synthetic import BASE_OFFSET, SyntheticRun, write_synthetic_recording
-from orchestrator.__main__ import main
+from components.viz.synthetic import BASE_OFFSET, SERVO_TASK
 from orchestrator.view_cli import view_command
 
-SCENARIO = Path(__file__).parents[3] / "scenarios" / "deburring.toml"
-RUN = SyntheticRun(duration_s=2.0, joint_hz=200.0, image_hz=10.0)
 BODIES = ("base_footprint", "torso_lift_link", *(f"arm_{i}_link" for i in range(1, 8)),
           "head_1_link", "head_2_link")  # fmt: skip
 
 
 @pytest.fixture(scope="module")
-def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    path = tmp_path_factory.mktemp("viz") / "run.mcap"
-    write_synthetic_recording(SCENARIO, path, RUN)
-    return path
-
-
-@pytest.fixture(scope="module")
-def rrd(recording: Path) -> dict:
-    out = recording.with_name("run.rrd")
-    assert main(["view", str(recording), "--save", str(out)]) == 0
-    return summarise_rrd(out)
+def rrd(rrd_path: Path) -> dict:
+    return summarise_rrd(rrd_path)
 
 
 def _buckets(stamps: list[int], period_ns: int) -> int:
@@ -56,15 +44,20 @@ def test_robots_are_posed_at_the_decimated_rate_over_the_whole_run(recording, rr
 
 def test_every_task_error_is_a_time_series_per_task_and_level(recording, rrd):
     series: Counter[str] = Counter()
+    gaps: Counter[str] = Counter()  # a task leaving the hierarchy: one NaN row
+    present: set[str] = set()
     for m in McapLog(recording).iter_messages(["controller/task_errors"]):
         msg = m.decode()
         assert isinstance(msg, TaskErrors)
-        for task in msg.tasks:
-            series[f"errors/{task.name}/level_{task.level}"] += 1
-    assert "errors/tool_wrt_hole/level_1" in series
+        now = {f"errors/{task.name}/level_{task.level}" for task in msg.tasks}
+        series.update(now)
+        gaps.update(present - now)
+        present = now
+    assert f"errors/{SERVO_TASK}/level_1" in series
+    assert gaps == {"errors/posture/level_1": 1}  # posture goes to level 2 on the approach
     for entity, n in series.items():
-        assert rrd[f"{entity}/linear_m"].rows == n
-        assert rrd[f"{entity}/angular_rad"].rows == n
+        assert rrd[f"{entity}/linear_m"].rows == n + gaps[entity]
+        assert rrd[f"{entity}/angular_rad"].rows == n + gaps[entity]
     assert rrd["errors/base/level_0/linear_m"].t_max_ns == 2_000_000_000
 
 
@@ -85,15 +78,15 @@ def test_camera_images_tags_plan_fsm_and_logs(rrd):
         assert rrd[static].static_rows >= 2 and rrd[static].rows == 0
 
 
-def test_nothing_is_on_a_wall_clock_timeline(recording):
+def test_nothing_is_on_a_wall_clock_timeline(rrd_path):
     from rerun.chunk import RrdReader
 
-    for chunk in RrdReader(recording.with_name("run.rrd")).stream():
+    for chunk in RrdReader(rrd_path).stream():
         names = set(chunk.to_record_batch().schema.names)
         assert not names & {"log_time", "log_tick"}
 
 
-def test_image_options_keep_files_small(recording, tmp_path, rrd):
+def test_image_options_keep_files_small(recording, tmp_path):
     every = tmp_path / "every3.rrd"
     none = tmp_path / "none.rrd"
     assert view_command(recording, every, SinkOptions(image_every=3)) == 0
@@ -121,8 +114,8 @@ def _translations(rrd_path: Path, entity: str) -> dict[int, tuple[float, ...]]:
     return out
 
 
-def test_believed_robot_is_off_by_the_localisation_error(recording, rrd):
-    path = recording.with_name("run.rrd")
+def test_believed_robot_is_off_by_the_localisation_error(rrd_path):
+    path = rrd_path
     true = _translations(path, "world/robot/base_footprint")
     believed = _translations(path, "world/robot_believed/base_footprint")
     assert true.keys() == believed.keys() and len(true) == 41

@@ -1,0 +1,96 @@
+"""Replay and determinism on a REAL run of the whole system (one hole, 320×240 images).
+
+One recording is made once for the module; every process of the launch graph is replayed
+against it from the current code (in-process, and live for some), a controller gain change is
+reported where it first changes a command, and a second launch with the same seed gives the
+same payloads on every key.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from bus_schemas import TaskErrors, decode
+from components.recorder.reader import McapLog
+from components.runtime.replay import ReplayOptions, replay_recording
+from components.runtime.replay_determinism import compare_recordings
+from components.runtime.replay_report import format_report
+from orchestrator.graph import DEFAULT_GRAPH, load_graph
+from orchestrator.launch import LaunchOptions, launch
+
+pytestmark = [pytest.mark.e2e, pytest.mark.sim]
+
+SCENARIO = Path("scenarios/deburring.toml")
+REDUCED = ('fsm.goal=["h1"]', "sim.image_width_px=320", "sim.image_height_px=240")
+SEED = 1
+PROCESSES = tuple(load_graph(DEFAULT_GRAPH).names())
+
+
+def reduced_run(out: Path) -> Path:
+    launch(LaunchOptions(scenario=SCENARIO, seed=SEED, out=out, sets=REDUCED, wall_timeout_s=240))
+    return out / "run.mcap"
+
+
+@pytest.fixture(scope="module")
+def recording(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One reduced run (whatever its task outcome: replay must reproduce it either way)."""
+    path = reduced_run(tmp_path_factory.mktemp("replay-real-run"))
+    log = McapLog(path)
+    assert log.state.complete, log.state.truncation
+    return path
+
+
+def first_measured_tick(path: Path) -> tuple[int, int]:
+    """(seq, stamp) of the first TaskErrors with a measured (vision) task: the first tick
+    whose command depends on the edge task's gain."""
+    for m in McapLog(path).iter_messages(["controller/task_errors"]):
+        errors = decode(m.payload, expected=TaskErrors)
+        assert isinstance(errors, TaskErrors)
+        if any(t.measured for t in errors.tasks):
+            return errors.header.seq, errors.header.stamp_ns
+    raise AssertionError("the run never ran the measured (vision) task")
+
+
+def test_the_launch_graph_is_what_this_module_replays() -> None:
+    assert set(PROCESSES) == {"sim", "vision", "planner", "controller", "fsm"}
+
+
+@pytest.mark.parametrize("name", PROCESSES)
+def test_every_process_replays_identically_in_process(recording: Path, name: str) -> None:
+    report = replay_recording(recording, name)
+    assert report.identical and report.exit_code == 0, format_report(report)
+    assert report.steps == report.traces > 0
+    c = report.comparison
+    assert not c.unverified, format_report(report)
+    assert c.identical[f"{name}/step_trace"] == report.steps
+
+
+@pytest.mark.parametrize("name", ["controller", "fsm"])
+def test_live_replay_is_identical(recording: Path, name: str) -> None:
+    report = replay_recording(recording, name, ReplayOptions(live=True, step_timeout_s=30))
+    assert report.identical and report.exit_code == 0, format_report(report)
+    assert report.steps == report.traces > 0 and not report.comparison.unverified
+
+
+def test_a_gain_change_is_reported_at_the_first_command_it_changes(recording: Path) -> None:
+    seq, stamp_ns = first_measured_tick(recording)
+    options = ReplayOptions(sets=("gains.edge=4.0",), until_ns=stamp_ns + 500_000_000)
+    report = replay_recording(recording, "controller", options)
+    first = report.comparison.first
+    assert report.exit_code == 1 and first is not None, format_report(report)
+    assert (first.key, first.seq, first.stamp_ns) == ("controller/command", seq, stamp_ns)
+    assert report.comparison.identical["controller/command"] == seq  # all before: identical
+    assert not report.comparison.differing["controller/task_errors"]  # errors: recorded inputs
+
+
+def test_a_second_launch_with_the_same_seed_is_identical_on_every_key(
+    recording: Path, tmp_path: Path
+) -> None:
+    again = reduced_run(tmp_path)
+    result = compare_recordings(recording, again)
+    assert result.identical, result.describe()
+    for key in ("sim/joint_state", "sim/image", "sim/faults", "vision/object_poses",
+                "planner/plan", "controller/command", "fsm/state"):  # fmt: skip
+        assert result.compared.get(key, 0) > 0, (key, result.describe())
