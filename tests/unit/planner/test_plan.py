@@ -142,3 +142,16 @@ def test_invalid_input_names_the_field(scenario) -> None:
     with pytest.raises(InvalidPlanningInput) as err:
         plan_scenario(scenario, -1)
     assert err.value.field == "seed"
+
+
+def test_hole_whose_tags_cannot_be_seen_is_a_failure_naming_it(scenario) -> None:
+    # The part's tags spread 3 m apart: no head pose keeps them all in the image while the
+    # tool is at the hole, so visual servoing could not run there.
+    far = tuple(
+        dataclasses.replace(t, pose=Pose((1.5 * sx, 0.19, 0.0005)))
+        for t, sx in zip(scenario.part.tags, (-1, 1, -1, 1), strict=False)
+    )
+    part = dataclasses.replace(scenario.part, holes=scenario.part.holes[:1], tags=far)
+    result = plan_scenario(dataclasses.replace(scenario, part=part), 0)
+    assert isinstance(result, PlanFailure)
+    assert result.subject == scenario.part.holes[0].name and result.reason == "not_visible"
