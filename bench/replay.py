@@ -3,10 +3,12 @@
 
     python bench/replay.py [--seconds 10] [--runs 5] [--recording RUN.mcap]
 
-Without --recording it records the demo system (one-joint sim + P controller) for --seconds
-of simulation time first. The demo controller's step is a few microseconds, so the ratio is
-dominated by the fixed per-step cost; the second figure adds a synthetic 150 µs of work per
-step (the real controller's tick goal, bench/controller.py) to show the ratio at that size.
+With --recording (a real run of the system, e.g. a full deburring run), it replays that run's
+real controller and reports the overhead against the sum of the controller's own step times
+(the issue's benchmark). Without it, it records the demo system (one-joint sim + P
+controller) for --seconds of simulation time first; the demo controller's step is a few
+microseconds, so that ratio is dominated by the fixed per-step cost, and a second figure adds
+a synthetic 150 µs of work per step (the real controller's tick goal, bench/controller.py).
 Goal (issue): overhead <= 20 %. Prints medians over the runs (the machine is shared: noisy).
 """
 
@@ -92,8 +94,15 @@ def main() -> int:
     p.add_argument("--runs", type=int, default=5)
     p.add_argument("--recording", type=Path, default=None)
     args = p.parse_args()
+    if args.recording is not None:
+        path = args.recording
+        print(
+            f"recording: {path} ({path.stat().st_size / 1e6:.0f} MB); medians of {args.runs} runs"
+        )
+        report(path, args.runs, 0.0, "controller of the recorded run")
+        return 0
     with tempfile.TemporaryDirectory(prefix="bench-replay-") as tmp:
-        path = args.recording or record(args.seconds, Path(tmp))
+        path = record(args.seconds, Path(tmp))
         print(f"recording: {path.stat().st_size / 1e6:.2f} MB; medians of {args.runs} runs")
         report(path, args.runs, 0.0, "demo controller")
         report(path, args.runs, 150e-6, "controller + 150 µs synthetic work per step")

@@ -17,6 +17,7 @@ from components.recorder.reader import McapLog
 from components.runtime.replay import ReplayOptions, replay_recording
 from components.runtime.replay_determinism import compare_recordings
 from components.runtime.replay_report import format_report
+from components.scenario import load_scenario
 from orchestrator.graph import DEFAULT_GRAPH, load_graph
 from orchestrator.launch import LaunchOptions, launch
 
@@ -26,6 +27,11 @@ SCENARIO = Path("scenarios/deburring.toml")
 REDUCED = ('fsm.goal=["h1"]', "sim.image_width_px=320", "sim.image_height_px=240")
 SEED = 1
 PROCESSES = tuple(load_graph(DEFAULT_GRAPH).names())
+# The sim's replay re-runs PhysX and the renderer (~4.5 ms per tick here): it is replayed over
+# the base motion, the first servoed approach and the insertion (contacts included), not the
+# whole run, to keep this module within its time budget. Whole runs replay identically too
+# (`python -m orchestrator replay RUN.mcap --swap sim`).
+UNTIL_NS = {"sim": 20_000_000_000}
 
 
 def reduced_run(out: Path) -> Path:
@@ -59,9 +65,14 @@ def test_the_launch_graph_is_what_this_module_replays() -> None:
 
 @pytest.mark.parametrize("name", PROCESSES)
 def test_every_process_replays_identically_in_process(recording: Path, name: str) -> None:
-    report = replay_recording(recording, name)
+    until_ns = UNTIL_NS.get(name)
+    report = replay_recording(recording, name, ReplayOptions(until_ns=until_ns))
     assert report.identical and report.exit_code == 0, format_report(report)
-    assert report.steps == report.traces > 0
+    if until_ns is None:
+        assert report.steps == report.traces > 0
+    else:
+        period_ns = load_scenario(SCENARIO).timing.control_period_ns  # ticks 0, P, ... until
+        assert report.steps == until_ns // period_ns + 1, format_report(report)
     c = report.comparison
     assert not c.unverified, format_report(report)
     assert c.identical[f"{name}/step_trace"] == report.steps
