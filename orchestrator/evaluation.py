@@ -110,14 +110,14 @@ def _measure_hole(result: HoleResult, truths: list[GroundTruth], depth_required_
     )
 
 
-def evaluate_recording(path: Path, scenario: Scenario) -> RunEvaluation:
-    """Evaluate a run from its recording. Works on a truncated recording too."""
-    log = McapLog(path)
+def _read(
+    path: Path, evaluation: RunEvaluation
+) -> tuple[Plan | None, list[FsmState], list[GroundTruth]]:
     plan: Plan | None = None
-    evaluation = RunEvaluation()
     states: list[FsmState] = []
     truths: list[GroundTruth] = []
-    for m in log.iter_messages(["planner/plan", "fsm/state", "sim/ground_truth", "sim/faults"]):
+    topics = ["planner/plan", "fsm/state", "sim/ground_truth", "sim/faults"]
+    for m in McapLog(path).iter_messages(topics):
         msg = m.decode()
         if isinstance(msg, Plan):
             plan = msg
@@ -129,6 +129,13 @@ def evaluate_recording(path: Path, scenario: Scenario) -> RunEvaluation:
             truths.append(msg)
         elif isinstance(msg, SampledFaults):
             evaluation.faults = _faults_json(msg)
+    return plan, states, truths
+
+
+def evaluate_recording(path: Path, scenario: Scenario) -> RunEvaluation:
+    """Evaluate a run from its recording. Works on a truncated recording too."""
+    evaluation = RunEvaluation()
+    plan, states, truths = _read(path, evaluation)
     holes = {h.name: h for h in scenario.part.holes}
     if plan is not None:  # the task may be restricted to some holes (the request's goal)
         planned = {_hole_of(p.handle, set(holes)) for p in plan.parts} - {None}
