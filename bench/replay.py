@@ -45,35 +45,38 @@ def record(seconds: float, out: Path) -> Path:
     return launcher.recording
 
 
-def timed_step(component: Any, extra_s: float) -> list[float]:
-    """Wrap the instance's `step` to time every call (and burn `extra_s` inside it)."""
+def timed_step(component: Any, extra_s: float) -> tuple[list[float], list[float]]:
+    """Wrap the instance's `step` to time every call (and burn `extra_s` inside it): wall
+    times and CPU times of this process (the latter less sensitive to a shared machine)."""
     times: list[float] = []
+    cpu: list[float] = []
     step = component.step
 
     def wrapper(state: Any, inbox: Any, now_ns: int) -> Any:
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         result = step(state, inbox, now_ns)
         while time.perf_counter() - t0 < extra_s:
             pass
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         return result
 
     component.step = wrapper
     return times
 
 
-def one_run(path: Path, extra_s: float) -> tuple[float, float, int, float]:
+def one_run(path: Path, extra_s: float) -> tuple[float, float, int, float, float, float]:
     t_open = time.perf_counter()
     log = open_log(path)  # McapLog reads the file once to learn channels and metadata
     t_open = time.perf_counter() - t_open
     entry, seed = resolve_process(log, "controller", ())
     component = build_swapped(entry)
-    times = timed_step(component, extra_s)
-    t0 = time.perf_counter()
+    times, cpu = timed_step(component, extra_s)
+    c0, t0 = time.process_time(), time.perf_counter()
     comparison, stream = replay_component(log, component, InProcessExecutor(component, seed))
-    total = time.perf_counter() - t0
+    total, total_cpu = time.perf_counter() - t0, time.process_time() - c0
     assert comparison.is_identical or extra_s > 0
-    return total, sum(times), stream.outcome.steps, t_open
+    return total, sum(times), stream.outcome.steps, t_open, total_cpu, sum(cpu)
 
 
 def report(path: Path, runs: int, extra_s: float, label: str) -> None:
@@ -82,10 +85,13 @@ def report(path: Path, runs: int, extra_s: float, label: str) -> None:
     steps_s = statistics.median(r[1] for r in results)
     n = results[0][2]
     opened = statistics.median(r[3] for r in results)
+    cpu_total = statistics.median(r[4] for r in results)
+    cpu_steps = statistics.median(r[5] for r in results)
     print(f"{label}: {n} steps; replay {total * 1e3:.1f} ms, component.step sum "
           f"{steps_s * 1e3:.1f} ms, overhead {(total - steps_s) / n * 1e6:.1f} µs/step = "
           f"{(total - steps_s) / steps_s * 100:.0f} % of the step time "
-          f"(+ {opened * 1e3:.1f} ms opening the recording)")  # fmt: skip
+          f"(+ {opened * 1e3:.1f} ms opening the recording); in CPU time: overhead "
+          f"{(cpu_total - cpu_steps) / cpu_steps * 100:.0f} %")  # fmt: skip
 
 
 def main() -> int:

@@ -18,6 +18,7 @@ from bus_schemas import SchemaError, StepTrace, decode
 from components.recorder.reader import McapLog, RecordedMessage
 from components.runtime.replay_compare import Comparison
 from components.runtime.replay_config import ReplayError
+from components.runtime.replay_read import iter_wanted
 from components.runtime.replay_writer import ReplayWriter
 
 
@@ -100,7 +101,7 @@ class ReplayStream:
         """Stream the recording once; returns the outcome (the comparison is filled in)."""
         t = self.topics
         wanted = None if self.writer is not None else t.inputs | t.replaced
-        for message in self.log.iter_messages(wanted):
+        for message in iter_wanted(self.log, wanted):
             if self.writer is not None and message.topic not in t.replaced:
                 self._copy(message)
             if self._route(message):
