@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,6 +36,10 @@ def tool_contacts(scene: sapien.Scene, tool_name: str, dt_s: float) -> tuple[Too
         tool_name: The tool's entity (link) name, unique in the scene.
         dt_s: The physics step, in seconds (impulse / dt = force).
     """
+    # PhysX lists contacts in an order that differs between processes (pointer order), so
+    # forces are summed with math.fsum (exactly rounded, hence order-independent) and points
+    # are sorted: the same physics gives the same bytes, which replay relies on.
+    impulses: dict[str, list[np.ndarray]] = {}
     sums: dict[str, tuple[np.ndarray, list[tuple[float, float, float]], float]] = {}
     for contact in scene.get_contacts():
         b0, b1 = contact.bodies
@@ -44,17 +49,20 @@ def tool_contacts(scene: sapien.Scene, tool_name: str, dt_s: float) -> tuple[Too
             sign, other = -1.0, b0
         else:
             continue
-        force, points, sep = sums.get(other.entity.name, (np.zeros(3), [], np.inf))
+        _, points, sep = sums.get(other.entity.name, (np.zeros(3), [], np.inf))
+        parts = impulses.setdefault(other.entity.name, [])
         for point in contact.points:
             # SAPIEN reports the impulse applied on body 0 (checked: a bit pushed into a plate).
-            force = force + sign * np.asarray(point.impulse, dtype=np.float64) / dt_s
+            parts.append(sign * np.asarray(point.impulse, dtype=np.float64) / dt_s)
             points.append(tuple(float(x) for x in point.position))
             sep = min(sep, float(point.separation))
-        sums[other.entity.name] = (force, points, sep)
-    return tuple(
-        ToolContact(name, float(np.linalg.norm(f)), tuple(float(x) for x in f), tuple(p), s)
-        for name, (f, p, s) in sorted(sums.items())
-    )
+        sums[other.entity.name] = (np.zeros(3), points, sep)
+    out = []
+    for name, (_, points, sep) in sorted(sums.items()):
+        f = np.array([math.fsum(v[i] for v in impulses[name]) for i in range(3)])
+        out.append(ToolContact(name, float(np.linalg.norm(f)), tuple(float(x) for x in f),
+                               tuple(sorted(points)), sep))  # fmt: skip
+    return tuple(out)
 
 
 def strongest_contacts(
