@@ -38,6 +38,9 @@ def _parser() -> argparse.ArgumentParser:
                         metavar="PROC.KEY=VALUE", help="override a process's config")  # fmt: skip
     launch.add_argument("--graph", type=Path, default=None, help="launch graph (default: ours)")
     launch.add_argument("--timeout", type=float, default=3600.0, help="wall-clock bound (s)")
+    launch.add_argument(
+        "--rerun", action="store_true", help="stream to Rerun live (a viewer, or DIR/live.rrd)"
+    )
     info = sub.add_parser("info", help="describe a recording")
     info.add_argument("recording", type=Path)
     from orchestrator.view_cli import add_view_parser
@@ -61,6 +64,7 @@ def _launch(args: argparse.Namespace, argv: list[str] | None) -> int:
     opts = LaunchOptions(
         scenario=args.scenario, seed=args.seed, open_loop=args.open_loop, out=args.out,
         sets=args.sets, graph=args.graph or DEFAULT_GRAPH, wall_timeout_s=args.timeout,
+        rerun=args.rerun,
         command_line=" ".join(["python -m orchestrator", *(argv or sys.argv[1:])]),
     )  # fmt: skip
     try:

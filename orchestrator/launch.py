@@ -8,17 +8,18 @@ everything cleanly (also on Ctrl-C), then evaluates the recording into ``summary
 from __future__ import annotations
 
 import json
+import os
 import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from bus_schemas import FsmState, decode
 from components.scenario import load_scenario
 from orchestrator.evaluation import evaluate_recording, format_table
-from orchestrator.graph import DEFAULT_GRAPH, LaunchGraph, load_graph
+from orchestrator.graph import DEFAULT_GRAPH, LaunchGraph, ProcessEntry, load_graph
 from orchestrator.launcher import Launcher, RunPlan
 from orchestrator.overrides import merge, parse_sets, substitute_scenario
 from orchestrator.run_ids import new_run_dir
@@ -38,6 +39,7 @@ class LaunchOptions:
     graph: Path = DEFAULT_GRAPH
     wall_timeout_s: float = 3600.0
     stall_timeout_s: float = 60.0
+    rerun: bool = False
     command_line: str = ""
 
 
@@ -104,6 +106,15 @@ def process_configs(graph: LaunchGraph, opts: LaunchOptions) -> dict[str, dict[s
     return configs
 
 
+def with_viewer(graph: LaunchGraph, opts: LaunchOptions, out: Path) -> LaunchGraph:
+    """The graph plus the live Rerun sink (`launch --rerun`): a viewer window when there is
+    a display, else ``DIR/live.rrd`` to open later."""
+    mode = "spawn" if os.environ.get("DISPLAY") else "save"
+    config = {"scenario": str(opts.scenario), "mode": mode, "save_path": str(out / "live.rrd")}
+    entry = ProcessEntry("viz", "components.viz.component:Viz", config)
+    return replace(graph, processes=(*graph.processes, entry))
+
+
 def launch(opts: LaunchOptions, on_started: Callable[[Launcher], None] | None = None) -> int:
     """Run the system once; returns 0 iff the task succeeded.
 
@@ -115,6 +126,8 @@ def launch(opts: LaunchOptions, on_started: Callable[[Launcher], None] | None = 
     scenario = load_scenario(opts.scenario)
     graph = load_graph(opts.graph)
     run_id, out = new_run_dir(opts.out)
+    if opts.rerun:
+        graph = with_viewer(graph, opts, out)
     metadata = {
         "scenario": opts.scenario.read_text(),
         "scenario_path": str(opts.scenario),

@@ -57,3 +57,18 @@ def test_process_configs_carry_scenario_seed_and_open_loop() -> None:
     assert configs["sim"]["scenario"] == "s.toml"
     assert configs["fsm"]["plan_seed"] == 4 and configs["fsm"]["max_retries"] == 0
     assert configs["controller"]["open_loop"] is True and configs["fsm"]["open_loop"] is True
+
+
+def test_rerun_adds_the_live_viewer_sink(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from orchestrator.launch import with_viewer
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    graph = with_viewer(load_graph(DEFAULT_GRAPH), LaunchOptions(scenario=Path("s.toml")), tmp_path)
+    viz = graph.entry("viz")
+    assert viz.component == "components.viz.component:Viz"
+    assert viz.config == {
+        "scenario": "s.toml",
+        "mode": "save",
+        "save_path": str(tmp_path / "live.rrd"),
+    }
+    assert graph.names()[:-1] == load_graph(DEFAULT_GRAPH).names()
