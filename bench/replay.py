@@ -62,7 +62,7 @@ def timed_step(component: Any, extra_s: float) -> tuple[list[float], list[float]
         return result
 
     component.step = wrapper
-    return times
+    return times, cpu
 
 
 def one_run(path: Path, extra_s: float) -> tuple[float, float, int, float, float, float]:

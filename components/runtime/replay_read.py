@@ -1,13 +1,16 @@
 """A fast filtered pass over a complete recording, for replay.
 
 Replaying one component needs a few of the run's keys, but the MCAP library parses every record
-of every chunk in Python (≈ 40 µs per tick of a full deburring run, more than the replay's own
+of every chunk in Python (≈ 30 µs per tick of a full deburring run, as much as the replay's own
 work). This reader walks the file with `struct.unpack_from`: chunks are decompressed, each
 record's header is read, and only the messages of the wanted channels are unpacked. Message
 indexes and the summary are skipped. Messages come out in file order, exactly as
 `McapLog.iter_messages` gives them.
 
-It is used only for files whose writer closed them (footer present); a truncated file goes
+Decompression is what remains: every chunk holds a slice of every key, images included, so a
+full run's chunks are all decompressed (≈ 145 µs per tick of a 640×480 run). A reader thread
+decompressing ahead was measured here and made the replay slower (GIL hand-offs), so there is
+none. It is used only for files whose writer closed them (footer present); a truncated file goes
 through `McapLog.iter_messages`, which recovers what a killed recorder left.
 """
 
@@ -45,6 +48,12 @@ def iter_wanted(log: McapLog, topics: Iterable[str] | None) -> Iterator[Recorded
 def _top_level(
     stream: BinaryIO, channels: dict[int, tuple[str, str]], where: str
 ) -> Iterator[RecordedMessage]:
+    for data in _record_runs(stream, where):
+        yield from _messages(data, channels)
+
+
+def _record_runs(stream: BinaryIO, where: str) -> Iterator[bytes]:
+    """Runs of records: each chunk's content, decompressed, and top-level messages."""
     decompressor = zstandard.ZstdDecompressor()
     while True:
         head = stream.read(_RECORD.size)
@@ -54,10 +63,9 @@ def _top_level(
         if opcode in (_OP_DATA_END, _OP_FOOTER):
             return
         if opcode == _OP_CHUNK:
-            data = _chunk_records(stream.read(length), decompressor, where)
-            yield from _messages(data, channels)
+            yield _chunk_records(stream.read(length), decompressor, where)
         elif opcode == _OP_MESSAGE:
-            yield from _messages(head + stream.read(length), channels)
+            yield head + stream.read(length)
         else:
             stream.seek(length, 1)
 

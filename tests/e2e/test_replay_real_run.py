@@ -1,4 +1,4 @@
-"""Replay and determinism on a REAL run of the whole system (one hole, 320×240 images).
+"""Replay and determinism on a REAL run of the whole system (one hole).
 
 One recording is made once for the module; every process of the launch graph is replayed
 against it from the current code (in-process, and live for some), a controller gain change is
@@ -20,11 +20,11 @@ from components.runtime.replay_report import format_report
 from components.scenario import load_scenario
 from orchestrator.graph import DEFAULT_GRAPH, load_graph
 from orchestrator.launch import LaunchOptions, launch
+from tests.e2e.test_deburring_run import REDUCED  # one hole, the camera's 640x480
 
 pytestmark = [pytest.mark.e2e, pytest.mark.sim]
 
 SCENARIO = Path("scenarios/deburring.toml")
-REDUCED = ('fsm.goal=["h1"]', "sim.image_width_px=320", "sim.image_height_px=240")
 SEED = 1
 PROCESSES = tuple(load_graph(DEFAULT_GRAPH).names())
 # The sim's replay re-runs PhysX and the renderer (~4.5 ms per tick here): it is replayed over
@@ -35,7 +35,7 @@ UNTIL_NS = {"sim": 20_000_000_000}
 
 
 def reduced_run(out: Path) -> Path:
-    launch(LaunchOptions(scenario=SCENARIO, seed=SEED, out=out, sets=REDUCED, wall_timeout_s=240))
+    launch(LaunchOptions(scenario=SCENARIO, seed=SEED, out=out, sets=REDUCED, wall_timeout_s=400))
     return out / "run.mcap"
 
 

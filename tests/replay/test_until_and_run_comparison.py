@@ -8,7 +8,8 @@ from pathlib import Path
 import msgspec
 
 from bus_schemas import JointCommand, decode, encode
-from components.recorder.reader import RecordedMessage
+from components.recorder.reader import McapLog, RecordedMessage
+from components.runtime import replay_read
 from components.runtime.replay import ReplayOptions, replay_recording
 from components.runtime.replay_determinism import compare_recordings
 from components.runtime.replay_report import format_report
@@ -90,3 +91,12 @@ def test_a_shorter_tail_is_accepted_but_missing_messages_before_the_horizon_are_
     assert not early.identical
     assert {d.key for d in early.differences} >= {"sim/joint_state", "controller/command"}
     assert "196 vs 191 messages stamped <= the horizon" in early.describe()
+
+
+def test_the_fast_reader_gives_what_the_recording_reader_gives() -> None:
+    log = McapLog(DEMO)
+    topics = ["sim/joint_state", "controller/step_trace"]
+    expected = list(log.iter_messages(topics))
+    assert len(expected) == 402
+    assert list(replay_read.iter_wanted(log, topics)) == expected
+    assert list(replay_read.iter_wanted(log, None)) == list(log.iter_messages())
