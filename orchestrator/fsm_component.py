@@ -46,18 +46,13 @@ class FsmComponentConfig:
     scenario: Scenario file; its text goes in the plan request, its control rate is our tick.
     plan_seed: Planner seed.
     goal: Hole names to visit (empty: the whole task).
-    fsm: Thresholds, timeouts and the open-loop switch.
+    fsm: Thresholds, timeouts and the open-loop switch (its period is the scenario's).
     """
 
     scenario: str
     plan_seed: int = 0
     goal: tuple[str, ...] = ()
-    linear_threshold_m: float = 0.001
-    angular_threshold_rad: float = 0.02
-    converge_timeout_s: float = 8.0
-    max_retries: int = 1
-    max_run_s: float = 600.0
-    open_loop: bool = False
+    fsm: FsmConfig = field(default_factory=FsmConfig)
 
 
 @dataclass(frozen=True)
@@ -80,12 +75,7 @@ class FsmComponent:
         self.scenario_text = Path(config.scenario).read_text()
         self.config = config
         period = scenario.timing.control_period_ns
-        self.fsm_config = FsmConfig(
-            period_ns=period, linear_threshold_m=config.linear_threshold_m,
-            angular_threshold_rad=config.angular_threshold_rad,
-            converge_timeout_s=config.converge_timeout_s, max_retries=config.max_retries,
-            max_run_s=config.max_run_s, open_loop=config.open_loop,
-        )  # fmt: skip
+        self.fsm_config = replace(config.fsm, period_ns=period)
         self.spec = ComponentSpec(
             name="fsm",
             inputs={
@@ -155,7 +145,7 @@ class FsmComponent:
             SegmentActivation(header=stamp(now_ns), part_index=fsm.part if active else -1,
                               kind=part.kind if active and part else "",
                               t_plan_s=fsm.t_plan_ns * 1e-9,
-                              open_loop=self.config.open_loop, stop=fsm.mode in FINAL,
+                              open_loop=self.fsm_config.open_loop, stop=fsm.mode in FINAL,
                               plan_rate=plan_rate(fsm.mode)),
             FsmStateMsg(header=stamp(now_ns), state=label(fsm), part_index=fsm.part,
                         transition=fsm.transition, reason=reason, retries=fsm.retries),

@@ -99,7 +99,7 @@ def process_configs(graph: LaunchGraph, opts: LaunchOptions) -> dict[str, dict[s
     for entry in graph.processes:
         config = substitute_scenario(entry.config, str(opts.scenario))
         if entry.name == "fsm":
-            config = {**config, "plan_seed": opts.seed, "open_loop": opts.open_loop}
+            config = merge(config, {"plan_seed": opts.seed, "fsm": {"open_loop": opts.open_loop}})
         if entry.name == "controller":
             config = {**config, "open_loop": opts.open_loop}
         configs[entry.name] = merge(config, sets.get(entry.name, {}))

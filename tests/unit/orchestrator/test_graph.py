@@ -51,12 +51,12 @@ def test_sets_nest_parse_json_and_reject_unknown_processes() -> None:
 def test_process_configs_carry_scenario_seed_and_open_loop() -> None:
     graph = load_graph(DEFAULT_GRAPH)
     opts = LaunchOptions(
-        scenario=Path("s.toml"), seed=4, open_loop=True, sets=("fsm.max_retries=0",)
+        scenario=Path("s.toml"), seed=4, open_loop=True, sets=("fsm.fsm.max_retries=0",)
     )
     configs = process_configs(graph, opts)
     assert configs["sim"]["scenario"] == "s.toml"
-    assert configs["fsm"]["plan_seed"] == 4 and configs["fsm"]["max_retries"] == 0
-    assert configs["controller"]["open_loop"] is True and configs["fsm"]["open_loop"] is True
+    assert configs["fsm"]["plan_seed"] == 4 and configs["fsm"]["fsm"]["max_retries"] == 0
+    assert configs["controller"]["open_loop"] is True and configs["fsm"]["fsm"]["open_loop"] is True
 
 
 def test_rerun_adds_the_live_viewer_sink(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
