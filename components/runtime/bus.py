@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
@@ -148,8 +149,15 @@ class Bus:
             )
         )
 
-    def close(self) -> None:
-        """Undeclare everything and close the session."""
+    def close(self, linger_s: float = 0.0) -> None:
+        """Undeclare everything and close the session.
+
+        Args:
+            linger_s: Wait this long first, so that what was just published leaves the
+                transmission queue (closing the session drops what is still queued).
+        """
+        if linger_s > 0:
+            time.sleep(linger_s)
         for entity in reversed(self._entities):
             undeclare = getattr(entity, "undeclare", None)
             if undeclare is not None:

@@ -39,6 +39,9 @@ from components.runtime.stepping import Stepper
 log = logging.getLogger(__name__)
 _POLL_S = 0.05
 _SPIN_S = 0.0005
+# Before closing, let the transmission queue drain: the last outputs and stats of a stopped
+# component should reach the recorder.
+_LINGER_S = 0.2
 
 
 @dataclass(frozen=True)
@@ -92,7 +95,7 @@ class LiveRunner:
                 return 3
             return self._loop(bus)
         finally:
-            bus.close()
+            bus.close(linger_s=_LINGER_S)
 
     def _declare(self, bus: Bus) -> None:
         self._pub = {t: bus.publisher(t) for t in self.spec.outputs}

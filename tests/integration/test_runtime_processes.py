@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bus_schemas import Fault, JointState, decode
+from bus_schemas import Fault, JointState, SchemaError, decode
 from components.recorder.reader import McapLog
 from components.runtime.bus import Bus, BusConfig
 from tests.integration.conftest import demo_launch
@@ -71,10 +71,27 @@ def test_same_seed_gives_identical_payloads_whatever_the_scheduling(tmp_path: Pa
 def test_garbage_on_inputs_is_counted_and_does_not_change_the_run(tmp_path: Path) -> None:
     with demo_launch(tmp_path / "clean", seed=1, seconds=1.0) as clean:
         clean.wait_exit(["sim", "controller"], timeout_s=60)
-    with demo_launch(tmp_path / "dirty", seed=1, seconds=1.0, start=False) as dirty:
+    expected = payloads_by_topic(clean.recording)["controller/command"]
+    seen = {"faults": 0, "commands": 0}
+    enough = threading.Event()
+
+    def count(kind: str, payload: bytes) -> None:
+        try:
+            decode(payload)
+        except SchemaError:
+            return  # our own junk, delivered back to our session's subscribers
+        seen[kind] += 1
+        if seen["faults"] >= 40 and seen["commands"] >= len(expected):
+            enough.set()
+
+    # The dirty run keeps going until every junk message was handled and it has produced at
+    # least the clean run's commands (a run that ended first would leave junk unread).
+    with demo_launch(tmp_path / "dirty", seed=1, seconds=None, start=False) as dirty:
         dirty.start_infrastructure()
         bus = Bus(BusConfig(run_id=dirty.plan.run_id, connect=(dirty.endpoint,)))
         try:
+            bus.subscribe("*/fault", lambda t, p: count("faults", p))
+            bus.subscribe("controller/command", lambda t, p: count("commands", p))
             junk = {t: bus.publisher(t) for t in ("sim/joint_state", "controller/command")}
             dirty.start_components()
             rng = np.random.default_rng(0)
@@ -82,15 +99,15 @@ def test_garbage_on_inputs_is_counted_and_does_not_change_the_run(tmp_path: Path
                 junk["sim/joint_state" if k % 2 else "controller/command"](
                     rng.integers(0, 256, 30, dtype=np.uint8).tobytes()
                 )
-            codes = dirty.wait_exit(["sim", "controller"], timeout_s=60)
+            assert enough.wait(timeout=60), seen
         finally:
             bus.close()
-    assert codes == {"sim": 0, "controller": 0}
-    clean_topics, dirty_topics = (
-        payloads_by_topic(clean.recording),
-        payloads_by_topic(dirty.recording),
-    )
-    assert dirty_topics["controller/command"] == clean_topics["controller/command"]
+    assert {n: dirty.processes.exit_code(n) for n in ("sim", "controller")} == {
+        "sim": 0,
+        "controller": 0,
+    }
+    dirty_topics = payloads_by_topic(dirty.recording)
+    assert dirty_topics["controller/command"][: len(expected)] == expected
     faults = [decode(p) for t in ("sim/fault", "controller/fault") for p in dirty_topics.get(t, [])]
     assert faults and all(isinstance(f, Fault) and f.kind == "rejected_message" for f in faults)
     assert len(faults) == 40
