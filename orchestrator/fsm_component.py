@@ -23,8 +23,8 @@ from bus_schemas import (
     SegmentActivation,
     TaskErrors,
 )
-from components.runtime.contract import ComponentError, ComponentSpec, InputSpec, stamp
-from components.scenario import ScenarioError, load_scenario
+from components.runtime.contract import ComponentSpec, InputSpec, stamp
+from components.scenario.for_component import scenario_for
 from orchestrator.fsm import (
     FINAL,
     ErrorNorms,
@@ -68,10 +68,7 @@ class FsmComponent:
     Config = FsmComponentConfig
 
     def __init__(self, config: FsmComponentConfig) -> None:
-        try:
-            scenario = load_scenario(Path(config.scenario))
-        except ScenarioError as exc:
-            raise ComponentError(f"fsm: {exc}") from exc
+        scenario = scenario_for("fsm", config.scenario)
         self.scenario_text = Path(config.scenario).read_text()
         self.config = config
         period = scenario.timing.control_period_ns

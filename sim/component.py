@@ -18,7 +18,6 @@ import atexit
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 from bus_schemas import (
     CameraImage,
@@ -32,7 +31,8 @@ from bus_schemas import (
 )
 from components.robot_model import build_robot_model
 from components.runtime.contract import ComponentError, ComponentSpec, InputSpec, stamp
-from components.scenario import Scenario, ScenarioError, load_scenario
+from components.scenario import Scenario
+from components.scenario.for_component import scenario_for
 from sim import bus_messages
 from sim.command_intake import CommandCheck, check_command
 from sim.errors import SimError
@@ -86,10 +86,7 @@ class SimState:
 
 
 def _load(config: SimConfig) -> Scenario:
-    try:
-        scenario = load_scenario(Path(config.scenario))
-    except (ScenarioError, OSError) as exc:
-        raise ComponentError(f"sim: scenario {config.scenario!r}: {exc}") from None
+    scenario = scenario_for("sim", config.scenario)
     if config.publish_ground_truth_every < 1:
         raise ComponentError("sim: publish_ground_truth_every must be >= 1")
     camera = scenario.camera

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import replace
-from pathlib import Path
 from typing import NamedTuple, TypeVar
 
 import numpy as np
@@ -49,8 +48,8 @@ from components.controller.plan_input import PlanRejected, checked_trajectory
 from components.controller.synthesis import GRIPPER_IN_HANDLE
 from components.controller.tasks import Reference
 from components.robot_model import build_robot_model
-from components.runtime.contract import ComponentError, ComponentSpec, InputSpec, stamp
-from components.scenario import Scenario, ScenarioError, load_scenario
+from components.runtime.contract import ComponentSpec, InputSpec, stamp
+from components.scenario.for_component import scenario_for
 
 FloatArray = npt.NDArray[np.float64]
 State = ControllerComponentState
@@ -63,13 +62,6 @@ class _PartResult(NamedTuple):
     u: FloatArray | None
     errors: tuple[LibraryTaskError, ...] = ()
     problem: str = ""
-
-
-def _load(path: str) -> Scenario:
-    try:
-        return load_scenario(Path(path))
-    except (ScenarioError, OSError) as exc:
-        raise ComponentError(f"controller: scenario {path!r}: {exc}") from exc
 
 
 def _last(inbox: Sequence[Message], kind: type[M]) -> M | None:
@@ -88,7 +80,7 @@ class ControllerComponent:
             ComponentError: If the scenario cannot be loaded.
         """
         self.config = config
-        scenario = _load(config.scenario)
+        scenario = scenario_for("controller", config.scenario)
         self.scenario = scenario
         self.robot = build_robot_model(scenario.robot_spec())
         period = scenario.timing.control_period_ns

@@ -69,9 +69,7 @@ class RobotModel:
     def neutral(self) -> npt.NDArray[np.float64]:
         return np.asarray(pin.neutral(self.model), dtype=np.float64)  # (nq,)
 
-    def compose_q(
-        self, root: npt.ArrayLike, joints: npt.ArrayLike
-    ) -> npt.NDArray[np.float64]:
+    def compose_q(self, root: npt.ArrayLike, joints: npt.ArrayLike) -> npt.NDArray[np.float64]:
         """Configuration from the root pose and actuated joint positions (spec order).
 
         Args:

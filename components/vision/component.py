@@ -13,7 +13,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 
 import numpy as np
 
@@ -27,8 +26,8 @@ from bus_schemas import (
     TagDetection,
     TagDetections,
 )
-from components.runtime.contract import ComponentError, ComponentSpec, InputSpec, stamp
-from components.scenario import ScenarioError, load_scenario
+from components.runtime.contract import ComponentSpec, InputSpec, stamp
+from components.scenario.for_component import scenario_for
 from components.vision.detector_config import TagDetectorConfig
 from components.vision.errors import InvalidInput
 from components.vision.image_input import camera_model_of, grey_image_of
@@ -96,10 +95,7 @@ def build_tag_map(scenario_path: str) -> TagMap:
     Raises:
         ComponentError: If the scenario cannot be loaded.
     """
-    try:
-        scenario = load_scenario(Path(scenario_path))
-    except (ScenarioError, OSError) as exc:
-        raise ComponentError(f"vision: scenario {scenario_path!r}: {exc}") from exc
+    scenario = scenario_for("vision", scenario_path)
     return TagMap(
         tuple(
             TagPlacement(p.tag_id, p.object_name, p.size_m, np.array(p.T_object_tag))

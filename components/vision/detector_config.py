@@ -58,12 +58,17 @@ class TagDetectorConfig:
         name = type(self).__name__
         checks = [
             ("decimation", 1 <= self.decimation <= 4, "an integer in 1..4"),
-            ("threshold_window_min_px",
-             self.threshold_window_min_px >= 3 and self.threshold_window_min_px % 2 == 1,
-             "odd and >= 3"),
-            ("threshold_window_max_px",
-             self.threshold_window_max_px >= self.threshold_window_min_px
-             and self.threshold_window_max_px % 2 == 1, "odd and >= threshold_window_min_px"),
+            (
+                "threshold_window_min_px",
+                self.threshold_window_min_px >= 3 and self.threshold_window_min_px % 2 == 1,
+                "odd and >= 3",
+            ),
+            (
+                "threshold_window_max_px",
+                self.threshold_window_max_px >= self.threshold_window_min_px
+                and self.threshold_window_max_px % 2 == 1,
+                "odd and >= threshold_window_min_px",
+            ),
             ("threshold_window_step_px", self.threshold_window_step_px >= 1, ">= 1"),
             ("roi_margin_ratio", self.roi_margin_ratio >= 0.0, ">= 0"),
             ("roi_margin_px", self.roi_margin_px >= 0, ">= 0"),

@@ -49,12 +49,17 @@ class EdgeRefinementConfig:
         if self.samples_per_edge < 3:
             raise InvalidConfig(name, "samples_per_edge", self.samples_per_edge, ">= 3")
         if not 0.0 < self.search_step_px <= self.gradient_half_width_px:
-            raise InvalidConfig(name, "search_step_px", self.search_step_px,
-                                "in (0, gradient_half_width_px]")
+            raise InvalidConfig(
+                name, "search_step_px", self.search_step_px, "in (0, gradient_half_width_px]"
+            )
         ratio = self.gradient_half_width_px / self.search_step_px
         if abs(ratio - round(ratio)) > 1e-9:
-            raise InvalidConfig(name, "gradient_half_width_px", self.gradient_half_width_px,
-                                "a multiple of search_step_px")
+            raise InvalidConfig(
+                name,
+                "gradient_half_width_px",
+                self.gradient_half_width_px,
+                "a multiple of search_step_px",
+            )
         if not 0.0 < self.search_cells <= 1.5:
             raise InvalidConfig(name, "search_cells", self.search_cells, "in (0, 1.5]")
         if self.max_search_px < 1.0:
@@ -120,7 +125,7 @@ def _edge_points(
     q = p[..., None, :] + u[:, None] * n[:, :, None, None, :]  # (n, 4, m, nu, 2)
     v = sample_bilinear(image, q[..., 0], q[..., 1])
     gi = round(cfg.gradient_half_width_px / cfg.search_step_px)
-    g = v[..., 2 * gi:] - v[..., : -2 * gi]  # outward gradient at offsets k
+    g = v[..., 2 * gi :] - v[..., : -2 * gi]  # outward gradient at offsets k
     k = u[gi:-gi]
     in_window = np.abs(k)[None, :] <= r[:, None] + 1e-9  # (n, nk)
     w = np.square(np.maximum(g, 0.0)) * in_window[:, None, None, :]

@@ -41,11 +41,11 @@ class PoseEstimatorConfig:
     def __post_init__(self) -> None:
         name = type(self).__name__
         if not self.max_tag_reprojection_px > 0.0:
-            raise InvalidConfig(name, "max_tag_reprojection_px", self.max_tag_reprojection_px,
-                                "> 0")
+            raise InvalidConfig(
+                name, "max_tag_reprojection_px", self.max_tag_reprojection_px, "> 0"
+            )
         if self.refine_max_iterations < 1:
-            raise InvalidConfig(name, "refine_max_iterations", self.refine_max_iterations,
-                                ">= 1")
+            raise InvalidConfig(name, "refine_max_iterations", self.refine_max_iterations, ">= 1")
 
 
 @dataclass(frozen=True)
@@ -93,10 +93,16 @@ def _ippe_solutions(
     """Both IPPE-square solutions (T_cam_tag (4, 4), RMS error px), best first."""
     obj = compute_tag_corners(size_m)
     n, rvecs, tvecs, errs = cv2.solvePnPGeneric(
-        obj, corners_px.reshape(4, 1, 2), camera.K, camera.dist_coeffs,
-        flags=cv2.SOLVEPNP_IPPE_SQUARE)
-    sols = [(from_rvec_tvec(rvecs[i], tvecs[i]), float(np.asarray(errs).reshape(-1)[i]))
-            for i in range(n)]
+        obj,
+        corners_px.reshape(4, 1, 2),
+        camera.K,
+        camera.dist_coeffs,
+        flags=cv2.SOLVEPNP_IPPE_SQUARE,
+    )
+    sols = [
+        (from_rvec_tvec(rvecs[i], tvecs[i]), float(np.asarray(errs).reshape(-1)[i]))
+        for i in range(n)
+    ]
     return sorted(sols, key=lambda s: s[1])
 
 
@@ -126,8 +132,10 @@ def estimate_tag_pose(
 
 
 def _per_tag_rms(
-    T_cam_obj: npt.NDArray[np.float64], obj_pts: npt.NDArray[np.float64],
-    img_pts: npt.NDArray[np.float64], camera: CameraModel,
+    T_cam_obj: npt.NDArray[np.float64],
+    obj_pts: npt.NDArray[np.float64],
+    img_pts: npt.NDArray[np.float64],
+    camera: CameraModel,
 ) -> npt.NDArray[np.float64]:
     """RMS reprojection error (k,) of each tag's four corners (obj_pts (4k, 3))."""
     rvec, tvec = to_rvec_tvec(T_cam_obj)
@@ -137,8 +145,11 @@ def _per_tag_rms(
 
 
 def _consensus(
-    proposals: list[npt.NDArray[np.float64]], obj_pts: npt.NDArray[np.float64],
-    img_pts: npt.NDArray[np.float64], camera: CameraModel, threshold_px: float,
+    proposals: list[npt.NDArray[np.float64]],
+    obj_pts: npt.NDArray[np.float64],
+    img_pts: npt.NDArray[np.float64],
+    camera: CameraModel,
+    threshold_px: float,
 ) -> npt.NDArray[np.float64]:
     """The proposal with most agreeing tags, then the smallest error of those; (4, 4)."""
     best_key: tuple[int, float] | None = None
@@ -153,13 +164,23 @@ def _consensus(
 
 
 def _refine(
-    T: npt.NDArray[np.float64], obj_pts: npt.NDArray[np.float64],
-    img_pts: npt.NDArray[np.float64], camera: CameraModel, max_iterations: int,
+    T: npt.NDArray[np.float64],
+    obj_pts: npt.NDArray[np.float64],
+    img_pts: npt.NDArray[np.float64],
+    camera: CameraModel,
+    max_iterations: int,
 ) -> npt.NDArray[np.float64]:
     rvec, tvec = to_rvec_tvec(T)
     criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, max_iterations, 1e-12)
-    rvec, tvec = cv2.solvePnPRefineLM(obj_pts.reshape(-1, 1, 3), img_pts.reshape(-1, 1, 2),
-                                      camera.K, camera.dist_coeffs, rvec, tvec, criteria)
+    rvec, tvec = cv2.solvePnPRefineLM(
+        obj_pts.reshape(-1, 1, 3),
+        img_pts.reshape(-1, 1, 2),
+        camera.K,
+        camera.dist_coeffs,
+        rvec,
+        tvec,
+        criteria,
+    )
     return from_rvec_tvec(rvec, tvec)
 
 
@@ -182,15 +203,19 @@ def estimate_object_pose(
     """
     cfg = config if config is not None else PoseEstimatorConfig()
     by_id = {p.tag_id: p for p in placements}
-    seen = sorted((o for o in observations if o.tag_id in by_id),
-                  key=lambda o: (o.tag_id, tuple(o.corners_px.ravel())))
+    seen = sorted(
+        (o for o in observations if o.tag_id in by_id),
+        key=lambda o: (o.tag_id, tuple(o.corners_px.ravel())),
+    )
     if not seen:
         return None
     obj_pts = np.concatenate([by_id[o.tag_id].corners_in_object() for o in seen])  # (4k, 3)
     img_pts = np.concatenate([o.corners_px for o in seen])  # (4k, 2)
-    proposals = [T_cam_tag @ invert(by_id[o.tag_id].T_object_tag)
-                 for o in seen
-                 for T_cam_tag, _ in _ippe_solutions(o.corners_px, by_id[o.tag_id].size_m, camera)]
+    proposals = [
+        T_cam_tag @ invert(by_id[o.tag_id].T_object_tag)
+        for o in seen
+        for T_cam_tag, _ in _ippe_solutions(o.corners_px, by_id[o.tag_id].size_m, camera)
+    ]
     if not proposals:
         return None
     T = _consensus(proposals, obj_pts, img_pts, camera, cfg.max_tag_reprojection_px)

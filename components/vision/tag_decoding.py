@@ -49,8 +49,10 @@ def _pack(bits: npt.NDArray[np.bool_]) -> npt.NDArray[np.uint64]:
 def _code_table() -> npt.NDArray[np.uint64]:
     """All 36h11 codes in rotation 0, white = 1, packed; (587,)."""
     d = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11)
-    rows = [d.getBitsFromByteList(d.bytesList[i : i + 1], DATA_CELLS).reshape(-1)
-            for i in range(d.bytesList.shape[0])]
+    rows = [
+        d.getBitsFromByteList(d.bytesList[i : i + 1], DATA_CELLS).reshape(-1)
+        for i in range(d.bytesList.shape[0])
+    ]
     table = _pack(np.array(rows, dtype=bool))
     table.setflags(write=False)
     return table
@@ -63,17 +65,22 @@ def _sample_grid() -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     centres = ij.reshape(-1, 2) + 0.5  # row-major: (col, row) of cell k = row * 8 + col
     cells = centres[:, None, :] + _SUB[None, :, :]
     a = np.arange(GRID_CELLS) + 0.5
-    edge = np.concatenate([
-        np.stack([a, np.full(8, -0.5)], 1), np.stack([a, np.full(8, 8.5)], 1),
-        np.stack([np.full(8, -0.5), a], 1), np.stack([np.full(8, 8.5), a], 1),
-    ])
+    edge = np.concatenate(
+        [
+            np.stack([a, np.full(8, -0.5)], 1),
+            np.stack([a, np.full(8, 8.5)], 1),
+            np.stack([np.full(8, -0.5), a], 1),
+            np.stack([np.full(8, 8.5), a], 1),
+        ]
+    )
     return cells, edge
 
 
 def _homographies(corners: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     """Homographies (n, 3, 3) from cell coordinates (0..8) to pixels."""
-    return np.array([cv2.getPerspectiveTransform(_UNIT_SQUARE, c.astype(np.float32))
-                     for c in corners]).reshape(-1, 3, 3)
+    return np.array(
+        [cv2.getPerspectiveTransform(_UNIT_SQUARE, c.astype(np.float32)) for c in corners]
+    ).reshape(-1, 3, 3)
 
 
 def _apply(H: npt.NDArray[np.float64], pts: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
@@ -131,5 +138,10 @@ def decode_candidates(
     hamming = dist.reshape(n, -1)[np.arange(n), flat]
     border_err = (grid[:, border] > threshold[:, None]).sum(axis=1)
     margin = np.abs(data - threshold[:, None, None]).mean(axis=(1, 2))
-    return DecodeResult(tag_id.astype(np.int64), rotation.astype(np.int64),
-                        (hamming + border_err).astype(np.int64), margin, white - black)
+    return DecodeResult(
+        tag_id.astype(np.int64),
+        rotation.astype(np.int64),
+        (hamming + border_err).astype(np.int64),
+        margin,
+        white - black,
+    )

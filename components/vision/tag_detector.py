@@ -57,10 +57,17 @@ def _with_inner_quads(candidates: _Candidates) -> _Candidates:
     unread = quads[labels < 0]
     if unread.shape[0] == 0:
         return candidates
-    inner = [cv2.perspectiveTransform(_BORDER_IN_MARGIN, cv2.getPerspectiveTransform(
-        _MARGIN_SQUARE, q.astype(np.float32)).astype(np.float64))[0] for q in unread]
-    return (np.concatenate([quads, np.stack(inner)]),
-            np.concatenate([labels, np.full(len(inner), -1, dtype=np.int64)]))
+    inner = [
+        cv2.perspectiveTransform(
+            _BORDER_IN_MARGIN,
+            cv2.getPerspectiveTransform(_MARGIN_SQUARE, q.astype(np.float32)).astype(np.float64),
+        )[0]
+        for q in unread
+    ]
+    return (
+        np.concatenate([quads, np.stack(inner)]),
+        np.concatenate([labels, np.full(len(inner), -1, dtype=np.int64)]),
+    )
 
 
 def _clockwise(corners: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
@@ -104,7 +111,9 @@ class TagDetector:
         cfg = self.config
         image = gray.astype(np.float32)
         use_roi = (
-            cfg.roi_tracking and previous is not None and len(previous.tracks) > 0
+            cfg.roi_tracking
+            and previous is not None
+            and len(previous.tracks) > 0
             and previous.frames_since_full + 1 < cfg.full_detection_period
         )
         if use_roi:
@@ -175,8 +184,12 @@ class TagDetector:
             & ((labels < 0) | (labels == code.tag_id))
         )
         obs = [
-            TagObservation(int(code.tag_id[i]), np.roll(quads[i], -int(code.rotation[i]), axis=0),
-                           int(code.hamming[i]), float(code.decision_margin[i]))
+            TagObservation(
+                int(code.tag_id[i]),
+                np.roll(quads[i], -int(code.rotation[i]), axis=0),
+                int(code.hamming[i]),
+                float(code.decision_margin[i]),
+            )
             for i in np.flatnonzero(ok)
         ]
         return _deduplicate(obs)
@@ -184,14 +197,16 @@ class TagDetector:
 
 def _deduplicate(obs: list[TagObservation]) -> tuple[TagObservation, ...]:
     """Keep one observation per physical tag (same id, overlapping), the best decoded one."""
-    ranked = sorted(obs, key=lambda o: (o.hamming, -o.decision_margin, o.tag_id,
-                                        tuple(o.corners_px.ravel())))
+    ranked = sorted(
+        obs, key=lambda o: (o.hamming, -o.decision_margin, o.tag_id, tuple(o.corners_px.ravel()))
+    )
     kept: list[TagObservation] = []
     for o in ranked:
         centre = o.corners_px.mean(axis=0)
         side = float(np.linalg.norm(o.corners_px[1] - o.corners_px[0]))
-        if not any(k.tag_id == o.tag_id
-                   and np.linalg.norm(k.corners_px.mean(axis=0) - centre) < 0.5 * side
-                   for k in kept):
+        if not any(
+            k.tag_id == o.tag_id and np.linalg.norm(k.corners_px.mean(axis=0) - centre) < 0.5 * side
+            for k in kept
+        ):
             kept.append(o)
     return tuple(sorted(kept, key=lambda o: (o.tag_id, tuple(o.corners_px.mean(axis=0)))))

@@ -81,8 +81,9 @@ class TagMap:
         for p in placements:
             if p.tag_id in by_id:
                 other = by_id[p.tag_id].object_name
-                raise InvalidTagMap(f"id used twice (objects {other!r} and {p.object_name!r})",
-                                    p.tag_id)
+                raise InvalidTagMap(
+                    f"id used twice (objects {other!r} and {p.object_name!r})", p.tag_id
+                )
             by_id[p.tag_id] = p
             by_object.setdefault(p.object_name, []).append(p)
         object.__setattr__(self, "placements", placements)

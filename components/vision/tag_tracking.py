@@ -36,7 +36,9 @@ class TagObservation:
         if not isinstance(other, TagObservation):
             return NotImplemented
         return (self.tag_id, self.hamming, self.decision_margin) == (
-            other.tag_id, other.hamming, other.decision_margin
+            other.tag_id,
+            other.hamming,
+            other.decision_margin,
         ) and np.array_equal(self.corners_px, other.corners_px)
 
     def __hash__(self) -> int:
@@ -68,7 +70,9 @@ Box = tuple[int, int, int, int]  # x0, y0, x1, y1 (exclusive), pixels
 
 
 def compute_rois(
-    tracks: tuple[TagObservation, ...], margin_ratio: float, margin_px: int,
+    tracks: tuple[TagObservation, ...],
+    margin_ratio: float,
+    margin_px: int,
     shape: tuple[int, int],
 ) -> list[Box]:
     """Regions of interest around previous tags, grown and merged where they overlap.
@@ -88,9 +92,14 @@ def compute_rois(
         lo = t.corners_px.min(axis=0)
         hi = t.corners_px.max(axis=0)
         grow = margin_ratio * float((hi - lo).max()) + margin_px
-        boxes.append((max(0, int(np.floor(lo[0] - grow))), max(0, int(np.floor(lo[1] - grow))),
-                      min(w, int(np.ceil(hi[0] + grow)) + 1),
-                      min(h, int(np.ceil(hi[1] + grow)) + 1)))
+        boxes.append(
+            (
+                max(0, int(np.floor(lo[0] - grow))),
+                max(0, int(np.floor(lo[1] - grow))),
+                min(w, int(np.ceil(hi[0] + grow)) + 1),
+                min(h, int(np.ceil(hi[1] + grow)) + 1),
+            )
+        )
     return _merge(boxes)
 
 
@@ -103,8 +112,7 @@ def _merge(boxes: list[Box]) -> list[Box]:
         for b in merged:
             for i, o in enumerate(out):
                 if b[0] < o[2] and o[0] < b[2] and b[1] < o[3] and o[1] < b[3]:
-                    out[i] = (min(b[0], o[0]), min(b[1], o[1]), max(b[2], o[2]),
-                              max(b[3], o[3]))
+                    out[i] = (min(b[0], o[0]), min(b[1], o[1]), max(b[2], o[2]), max(b[3], o[3]))
                     changed = True
                     break
             else:

@@ -10,14 +10,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Final, Literal
 
 import rerun as rr
 
 from bus_schemas import TOPICS, Event, Fault, Message, Plan, PlanFailed
 from components.runtime.contract import ComponentError, ComponentSpec, InputSpec
-from components.scenario import ScenarioError, load_scenario
+from components.scenario.for_component import scenario_for
 from components.viz.blueprint import default_blueprint
 from components.viz.options import SinkOptions
 from components.viz.recording import APPLICATION_ID
@@ -91,10 +90,7 @@ class Viz:
     Config = VizConfig
 
     def __init__(self, config: VizConfig) -> None:
-        try:
-            scenario = load_scenario(Path(config.scenario)) if config.scenario else None
-        except ScenarioError as exc:
-            raise ComponentError(f"viz: {exc}") from exc
+        scenario = scenario_for("viz", config.scenario) if config.scenario else None
         options = SinkOptions(images=config.images, image_every=config.image_every,
                               jpeg_quality=config.jpeg_quality, robot_hz=config.robot_hz,
                               batch_rows=64)  # fmt: skip
