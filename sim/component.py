@@ -126,7 +126,7 @@ class SimComponent:
             name="sim",
             inputs={
                 "controller/command": InputSpec("barrier", self.period_ns, self.period_ns),
-                "controller/gripper": InputSpec("async"),
+                "controller/gripper": InputSpec("async", 0, self.period_ns),  # with the command
             },
             outputs=outputs,
             period_ns=self.period_ns,

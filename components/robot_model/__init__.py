@@ -2,7 +2,7 @@
 
 from components.robot_model.paths import RobotModelError, description_file, robots_dir
 from components.robot_model.robot_model import RobotModel, UnknownFrame, build_robot_model
-from components.robot_model.robot_spec import ExtraFrame, RobotSpec, tiago_spec
+from components.robot_model.robot_spec import ExtraFrame, RobotSpec, talos_spec, tiago_spec
 from components.robot_model.urdf_sanitize import sanitize_urdf
 
 __all__ = [
@@ -15,5 +15,6 @@ __all__ = [
     "description_file",
     "robots_dir",
     "sanitize_urdf",
+    "talos_spec",
     "tiago_spec",
 ]

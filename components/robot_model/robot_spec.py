@@ -86,3 +86,31 @@ def tiago_spec(extra_frames: tuple[ExtraFrame, ...] = ()) -> RobotSpec:
         extra_frames=extra_frames,
         camera_frame="xtion_rgb_optical_frame",
     )
+
+
+TALOS_LEGS = tuple(f"leg_{side}_{i}_joint" for side in ("left", "right") for i in range(1, 7))
+TALOS_ARMS = tuple(
+    joint
+    for side in ("left", "right")
+    for joint in (*(f"arm_{side}_{i}_joint" for i in range(1, 8)), f"gripper_{side}_joint")
+)
+
+
+def talos_spec(extra_frames: tuple[ExtraFrame, ...] = ()) -> RobotSpec:
+    """Talos (`talos_reduced`): free-floating root, 32 actuated joints in the URDF's order.
+
+    The fingers of `talos_reduced` are fixed joints already (their `<mimic>` tags are stripped
+    by the sanitiser); the gripper joints are actuated but a grasp is a rigid attachment.
+    """
+    return RobotSpec(
+        name="talos",
+        urdf="talos_data/robots/talos_reduced.urdf",
+        base="free_flyer",
+        actuated_joints=(
+            *TALOS_LEGS, "torso_1_joint", "torso_2_joint", *TALOS_ARMS,
+            "head_1_joint", "head_2_joint",
+        ),  # fmt: skip
+        extra_frames=extra_frames,
+        camera_frame="rgbd_rgb_optical_frame",
+        srdf="talos_data/srdf/talos.srdf",
+    )

@@ -3,8 +3,9 @@
 Pure logic, no I/O. For a tick at time t, a barrier input with producer period P and lag L is
 satisfied once a message stamped at or after ``floor((t - L) / P) * P`` has arrived (producers
 publish one message per period, in order, so every earlier one has arrived too). The inbox of
-tick t holds every buffered message stamped at or before ``t - L``, in canonical order. With
-this rule the inbox does not depend on arrival timing.
+tick t holds every buffered message stamped at or before ``t - L``, in canonical order, whatever
+the input's policy. With this rule the inbox does not depend on arrival timing (for a latched
+input: as long as its producer sends one message, like the plan of a run).
 """
 
 from __future__ import annotations
@@ -60,14 +61,17 @@ class InputBuffer:
         """Remove and return the inbox of tick `now_ns`, in canonical order."""
         inbox: list[tuple[str, Message]] = []
         for topic, spec in self._inputs.items():
-            pending = self._pending[topic]
-            if spec.policy in {"async", "latched"}:
-                inbox.extend((topic, m) for m in pending)
-                pending.clear()
-                continue
+            # Every policy takes only what is due (stamped at or before t - lag): a message
+            # that arrived early waits for its tick, so the inbox does not depend on arrival
+            # timing (a plan stamped 0 that arrives before tick 0 still goes to tick `lag`).
             limit = now_ns - spec.lag_ns
-            while pending and pending[0].header.stamp_ns <= limit:
-                inbox.append((topic, pending.popleft()))
+            pending = self._pending[topic]
+            due = [m for m in pending if m.header.stamp_ns <= limit]
+            if len(due) < len(pending):
+                self._pending[topic] = deque(m for m in pending if m.header.stamp_ns > limit)
+            else:
+                pending.clear()
+            inbox.extend((topic, m) for m in due)
         inbox.sort(key=canonical_key)
         return inbox
 

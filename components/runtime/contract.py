@@ -20,8 +20,10 @@ StateT = TypeVar("StateT")
 # barrier: the step for tick t waits for this input's message of tick t - lag (one message per
 #          producer period); latched: from tick `lag` on, waits until one message arrived, then
 #          takes new ones as they come (a plan, asked for at tick 0 and needed from tick 1);
-#          async: takes whatever has arrived (not deterministic live, but step traces make
-#          replay exact).
+#          async: takes whatever has arrived. Whatever the policy, a ticking component's step
+#          for tick t takes only messages stamped at or before t - lag; a latched or async
+#          message that arrives after its tick ran goes to a later one (not deterministic
+#          live, but step traces make replay exact).
 InputPolicy = Literal["barrier", "latched", "async"]
 
 

@@ -93,7 +93,22 @@ def test_garbage_on_inputs_is_counted_and_does_not_change_the_run(tmp_path: Path
             bus.subscribe("*/fault", lambda t, p: count("faults", p))
             bus.subscribe("controller/command", lambda t, p: count("commands", p))
             junk = {t: bus.publisher(t) for t in ("sim/joint_state", "controller/command")}
+            peers_seen = threading.Condition()
+            alive: set[str] = set()
+
+            def on_alive(name: str, up: bool) -> None:
+                with peers_seen:
+                    if up:
+                        alive.add(name)
+                    peers_seen.notify_all()
+
+            bus.watch_alive(on_alive)
             dirty.start_components()
+            # Junk sent before this session knows the components' subscriptions would be lost
+            # in transport, not rejected: wait until this session sees their tokens (declared
+            # after their subscribers).
+            with peers_seen:
+                assert peers_seen.wait_for(lambda: {"sim", "controller"} <= alive, 30), alive
             rng = np.random.default_rng(0)
             for k in range(40):
                 junk["sim/joint_state" if k % 2 else "controller/command"](

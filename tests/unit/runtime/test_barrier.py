@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+import msgspec
+
 from bus_schemas import Header, JointCommand, JointState, Plan
 from bus_schemas.samples import SAMPLES
 from components.runtime import InputBuffer, InputSpec
@@ -19,6 +21,12 @@ def state(stamp: int, seq: int = 0) -> JointState:
 def command(stamp: int, seq: int = 0) -> JointCommand:
     return JointCommand(header=Header(stamp_ns=stamp, seq=seq, source="controller"), names=(),
                         velocities_rad_s=())
+
+
+def plan_stamped(stamp: int) -> Plan:
+    plan = SAMPLES["planning.Plan/1"]()
+    assert isinstance(plan, Plan)
+    return msgspec.structs.replace(plan, header=Header(stamp_ns=stamp, seq=0, source="planner"))
 
 
 def test_lag_zero_input_blocks_until_the_message_of_the_tick() -> None:
@@ -60,8 +68,7 @@ def test_slower_producer_is_required_at_its_own_period() -> None:
 def test_latched_input_waits_for_one_message_then_never_again() -> None:
     buf = InputBuffer({"planner/plan": InputSpec("latched")})
     assert buf.waiting_for(0) == ["planner/plan"]
-    plan = SAMPLES["planning.Plan/1"]()
-    assert isinstance(plan, Plan)
+    plan = plan_stamped(0)
     buf.add("planner/plan", plan)
     assert [m for _, m in buf.take(0)] == [plan]
     assert buf.waiting_for(10 * P) == []
@@ -99,3 +106,19 @@ def test_latched_input_with_lag_lets_the_first_ticks_run_without_it() -> None:
     assert buf.waiting_for(P) == ["planner/plan"]
     buf.add("planner/plan", SAMPLES["planning.Plan/1"]())
     assert buf.waiting_for(P) == []
+
+
+@pytest.mark.parametrize("policy", ["latched", "async"])
+def test_an_early_message_waits_for_its_tick_whatever_the_policy(policy: str) -> None:
+    # The plan asked for at tick 0 may arrive before tick 0 runs (a slow simulator start) or
+    # after: either way tick 0 runs without it and tick P takes it, so the step traces of two
+    # runs are the same.
+    plan = plan_stamped(0)
+    early = InputBuffer({"planner/plan": InputSpec(policy, 0, P)})  # type: ignore[arg-type]
+    early.add("planner/plan", plan)
+    assert early.take(0) == []
+    late = InputBuffer({"planner/plan": InputSpec(policy, 0, P)})  # type: ignore[arg-type]
+    assert late.take(0) == []
+    late.add("planner/plan", plan)
+    assert early.take(P) == late.take(P) == [("planner/plan", plan)]
+    assert early.take(2 * P) == []
