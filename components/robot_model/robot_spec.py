@@ -89,6 +89,8 @@ def tiago_spec(extra_frames: tuple[ExtraFrame, ...] = ()) -> RobotSpec:
 
 
 TALOS_LEGS = tuple(f"leg_{side}_{i}_joint" for side in ("left", "right") for i in range(1, 7))
+TALOS_TORSO = ("torso_1_joint", "torso_2_joint")
+TALOS_HEAD = ("head_1_joint", "head_2_joint")
 TALOS_ARMS = tuple(
     joint
     for side in ("left", "right")
@@ -106,10 +108,7 @@ def talos_spec(extra_frames: tuple[ExtraFrame, ...] = ()) -> RobotSpec:
         name="talos",
         urdf="talos_data/robots/talos_reduced.urdf",
         base="free_flyer",
-        actuated_joints=(
-            *TALOS_LEGS, "torso_1_joint", "torso_2_joint", *TALOS_ARMS,
-            "head_1_joint", "head_2_joint",
-        ),  # fmt: skip
+        actuated_joints=(*TALOS_LEGS, *TALOS_TORSO, *TALOS_ARMS, *TALOS_HEAD),
         extra_frames=extra_frames,
         camera_frame="rgbd_rgb_optical_frame",
         srdf="talos_data/srdf/talos.srdf",

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import pytest
-
 import msgspec
+import pytest
 
 from bus_schemas import Header, JointCommand, JointState, Plan
 from bus_schemas.samples import SAMPLES
@@ -14,13 +13,18 @@ P = 5_000_000
 
 
 def state(stamp: int, seq: int = 0) -> JointState:
-    return JointState(header=Header(stamp_ns=stamp, seq=seq, source="sim"), names=(),
-                      positions_rad=(), velocities_rad_s=())
+    return JointState(
+        header=Header(stamp_ns=stamp, seq=seq, source="sim"),
+        names=(),
+        positions_rad=(),
+        velocities_rad_s=(),
+    )
 
 
 def command(stamp: int, seq: int = 0) -> JointCommand:
-    return JointCommand(header=Header(stamp_ns=stamp, seq=seq, source="controller"), names=(),
-                        velocities_rad_s=())
+    return JointCommand(
+        header=Header(stamp_ns=stamp, seq=seq, source="controller"), names=(), velocities_rad_s=()
+    )
 
 
 def plan_stamped(stamp: int) -> Plan:
@@ -59,8 +63,12 @@ def test_slower_producer_is_required_at_its_own_period() -> None:
     buf = InputBuffer({"vision/object_poses": InputSpec("barrier", camera, 50_000_000)})
     assert buf.waiting_for(45_000_000) == []  # due time < 0: nothing required yet
     assert buf.waiting_for(50_000_000) == ["vision/object_poses"]
-    buf.add("vision/object_poses", SAMPLES["vision.ObjectPoses/1"]().__class__(
-        header=Header(stamp_ns=0, seq=0, source="vision"), camera="head", frame="f"))
+    buf.add(
+        "vision/object_poses",
+        SAMPLES["vision.ObjectPoses/1"]().__class__(
+            header=Header(stamp_ns=0, seq=0, source="vision"), camera="head", frame="f"
+        ),
+    )
     assert buf.waiting_for(145_000_000) == []
     assert buf.waiting_for(150_000_000) == ["vision/object_poses"]
 
@@ -78,8 +86,11 @@ def test_latched_input_waits_for_one_message_then_never_again() -> None:
 def test_inbox_is_in_canonical_order_whatever_the_arrival_order() -> None:
     specs = {"sim/joint_state": InputSpec("async"), "controller/command": InputSpec("async")}
     a, b = InputBuffer(specs), InputBuffer(specs)
-    messages = [("sim/joint_state", state(P, 1)), ("controller/command", command(0, 0)),
-                ("sim/joint_state", state(0, 0))]
+    messages = [
+        ("sim/joint_state", state(P, 1)),
+        ("controller/command", command(0, 0)),
+        ("sim/joint_state", state(0, 0)),
+    ]
     for topic, m in messages:
         a.add(topic, m)
     for topic, m in reversed(messages):

@@ -12,8 +12,12 @@ from components.runtime import ComponentError, Stepper, build_component, compone
 
 
 def js(stamp: int, seq: int, q: float) -> JointState:
-    return JointState(header=Header(stamp_ns=stamp, seq=seq, source="sim"), names=("j",),
-                      positions_rad=(q,), velocities_rad_s=(0.0,))
+    return JointState(
+        header=Header(stamp_ns=stamp, seq=seq, source="sim"),
+        names=("j",),
+        positions_rad=(q,),
+        velocities_rad_s=(0.0,),
+    )
 
 
 def test_outputs_get_runtime_seq_source_and_a_trace() -> None:
@@ -21,7 +25,7 @@ def test_outputs_get_runtime_seq_source_and_a_trace() -> None:
     state = None
     for k in range(3):
         result = stepper.run(state, [("sim/joint_state", js(k, k, 0.0))], now_ns=k)
-        (topic, cmd), = result.published
+        ((topic, cmd),) = result.published
         assert topic == "controller/command"
         assert (cmd.header.seq, cmd.header.source, cmd.header.stamp_ns) == (k, "controller", k)
         assert [(r.key, r.seq) for r in result.trace.consumed] == [("sim/joint_state", k)]
