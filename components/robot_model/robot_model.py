@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Final
 
 import numpy as np
@@ -139,3 +141,40 @@ def build_robot_model(spec: RobotSpec) -> RobotModel:
             f"{spec.name}: joints neither actuated nor fixed in the spec: {unlisted}"
         )
     return RobotModel(spec, urdf_text, model, collision_model, tuple(q_index), tuple(v_index))
+
+
+def srdf_path(robot: RobotModel) -> Path:
+    """The robot's SRDF file.
+
+    Raises:
+        RobotModelError: If the robot's spec names no SRDF, or the file is missing.
+    """
+    if robot.spec.srdf is None:
+        raise RobotModelError(f"{robot.spec.name} has no SRDF")
+    return description_file(robot.spec.srdf)
+
+
+def reference_configuration(robot: RobotModel, name: str) -> npt.NDArray[np.float64]:
+    """(nq,) a named posture of the robot's SRDF (``half_sitting`` for Talos), root included.
+
+    Raises:
+        RobotModelError: If the robot has no SRDF or its SRDF has no posture of that name.
+    """
+    model = pin.Model(robot.model)
+    pin.loadReferenceConfigurations(model, str(srdf_path(robot)), False)
+    names = sorted(str(entry.key()) for entry in model.referenceConfigurations)
+    if name not in names:
+        raise RobotModelError(f"no posture {name!r} in {robot.spec.srdf}; it has {names}")
+    return np.array(model.referenceConfigurations[name], dtype=np.float64)
+
+
+@functools.cache
+def reference_posture(spec: RobotSpec, name: str) -> tuple[float, ...]:
+    """The actuated joints of `reference_configuration`, in spec order (cached per spec).
+
+    Raises:
+        RobotModelError: As `reference_configuration`.
+    """
+    robot = build_robot_model(spec)
+    q = reference_configuration(robot, name)
+    return tuple(float(q[i]) for i in robot.actuated_q_index)

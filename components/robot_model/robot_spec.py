@@ -113,3 +113,7 @@ def talos_spec(extra_frames: tuple[ExtraFrame, ...] = ()) -> RobotSpec:
         camera_frame="rgbd_rgb_optical_frame",
         srdf="talos_data/srdf/talos.srdf",
     )
+
+
+# The robots a scenario may name (`[robot] model = ...`).
+ROBOT_SPECS = {"tiago": tiago_spec, "talos": talos_spec}

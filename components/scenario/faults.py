@@ -113,6 +113,39 @@ class DroppedFramesFault:
 
 
 @dataclass(frozen=True)
+class ObjectSlipFault:
+    """A grasped object sits in the gripper off its handle (box flip), and slowly slides.
+
+    Attributes:
+        enabled: Whether the fault is applied.
+        translation_m: Offset at grasp time, drawn uniformly in a ball of this radius, metres.
+        rotation_deg: Rotation at grasp time about a uniform axis, uniform in
+            [-rotation_deg, rotation_deg], in degrees.
+        drift_m_s: Speed of the slow slide while held, along a direction drawn once, m/s.
+    """
+
+    enabled: bool = False
+    translation_m: float = 0.0
+    rotation_deg: float = 0.0
+    drift_m_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class SurfacePoseFault:
+    """The surface (table) stands off its nominal pose by a fixed offset drawn once per seed.
+
+    Attributes:
+        enabled: Whether the fault is applied.
+        translation_m: Horizontal offset drawn uniformly in a disc of this radius, in metres.
+        yaw_deg: Rotation about the vertical, uniform in [-yaw_deg, yaw_deg], in degrees.
+    """
+
+    enabled: bool = False
+    translation_m: float = 0.0
+    yaw_deg: float = 0.0
+
+
+@dataclass(frozen=True)
 class Faults:
     """Every fault of the scenario (all disabled by default)."""
 
@@ -123,6 +156,8 @@ class Faults:
     image_noise: ImageNoiseFault = ImageNoiseFault()
     tag_occlusions: tuple[TagOcclusion, ...] = ()
     dropped_frames: DroppedFramesFault = DroppedFramesFault()
+    object_slip: ObjectSlipFault = ObjectSlipFault()
+    surface_pose: SurfacePoseFault = SurfacePoseFault()
 
     def without(self) -> Faults:
         """All faults disabled (the nominal world)."""

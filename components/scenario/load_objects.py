@@ -3,7 +3,18 @@
 from __future__ import annotations
 
 from components.scenario.geometry import Pose
-from components.scenario.objects import Bit, Box, Hole, Obstacle, Part, Tag, Tool
+from components.scenario.objects import (
+    Bit,
+    Box,
+    Handle,
+    Hole,
+    MovableObject,
+    Obstacle,
+    Part,
+    Surface,
+    Tag,
+    Tool,
+)
 from components.scenario.reader import TableReader
 
 ROBOT_FRAMES_HINT = "a frame of the robot model, e.g. hand_grasping_frame or arm_tool_link"
@@ -119,3 +130,43 @@ def read_obstacles(root: TableReader) -> tuple[Obstacle, ...]:
         box = read_box(r, (0.45, 0.42, 0.4))
         obstacles.append(Obstacle(box.name, box.size_m, box.pose, box.color_rgb))
     return tuple(obstacles)
+
+
+def _read_handle(r: TableReader) -> Handle:
+    handle = Handle(
+        r.string("name"), read_pose(r, "pose"), r.number("clearance_m", 0.01, positive=True)
+    )
+    r.finish()
+    return handle
+
+
+def read_box_object(r: TableReader) -> MovableObject:
+    """The `[box]` table: the movable box of a box flip, with its handles and tags."""
+    handles = tuple(_read_handle(h) for h in r.tables("handles", min_count=1))
+    names = [h.name for h in handles]
+    if len(set(names)) != len(names):
+        raise r.error("handles", f"handle names must be unique, got {names}")
+    box = MovableObject(
+        name=r.string("name"),
+        size_m=r.vector("size_m", 3, positive=True),  # type: ignore[arg-type]
+        mass_kg=r.number("mass_kg", positive=True),
+        pose=read_pose(r, "pose"),
+        color_rgb=_color(r, (0.8, 0.55, 0.25)),
+        handles=handles,
+        tags=read_tags(r, "tags"),
+    )
+    r.finish()
+    return box
+
+
+def read_surface(r: TableReader) -> Surface:
+    """The `[surface]` table: the static box (table) objects lie on, with tags on top."""
+    surface = Surface(
+        name=r.string("name"),
+        size_m=r.vector("size_m", 3, positive=True),  # type: ignore[arg-type]
+        pose=read_pose(r, "pose"),
+        color_rgb=_color(r, (0.55, 0.4, 0.3)),
+        tags=read_tags(r, "tags"),
+    )
+    r.finish()
+    return surface

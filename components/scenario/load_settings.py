@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from components.robot_model import tiago_spec
+from components.robot_model import ROBOT_SPECS, RobotModelError, reference_posture
 from components.scenario.faults import (
     BaseLocalisationFault,
     CameraIntrinsicsFault,
@@ -12,18 +12,32 @@ from components.scenario.faults import (
     EncoderOffsetFault,
     Faults,
     ImageNoiseFault,
+    ObjectSlipFault,
+    SurfacePoseFault,
     TagOcclusion,
     ToolOffsetFault,
 )
 from components.scenario.reader import TableReader
 from components.scenario.settings import BasePose, CameraSettings, RobotSettings, Timing
 
-ROBOTS = {"tiago": tiago_spec}
+ROBOTS = ROBOT_SPECS
 
 
-def _read_posture(r: TableReader, joints: tuple[str, ...]) -> tuple[tuple[str, float], ...]:
-    values = {}
+def _read_posture(r: TableReader, model: str) -> tuple[tuple[str, float], ...]:
+    """A posture: every actuated joint, or `from_srdf` (a reference posture of the robot's
+    SRDF, e.g. Talos' ``half_sitting``) with the joints that differ from it."""
+    spec = ROBOTS[model]()
+    joints = spec.actuated_joints
+    values: dict[str, float] = {}
+    if r.has("from_srdf"):
+        name = r.string("from_srdf")
+        try:
+            values = dict(zip(joints, reference_posture(spec, name), strict=True))
+        except RobotModelError as exc:
+            raise r.error("from_srdf", str(exc)) from None
     for key in r.keys():
+        if key == "from_srdf":
+            continue
         if key not in joints:
             raise r.error(key, f"unknown joint (actuated joints: {list(joints)})")
         values[key] = r.number(key)
@@ -38,13 +52,12 @@ def read_robot(r: TableReader) -> RobotSettings:
     model = r.string("model")
     if model not in ROBOTS:
         raise r.error("model", f"expected one of {sorted(ROBOTS)}, got {model!r}")
-    joints = ROBOTS[model]().actuated_joints
     start = r.table("base_start")
     base = BasePose(start.number("x_m"), start.number("y_m"), start.number("yaw_deg"))
     start.finish()
     postures_r = r.table("postures")
     postures = tuple(
-        (name, _read_posture(postures_r.table(name), joints)) for name in postures_r.keys()
+        (name, _read_posture(postures_r.table(name), model)) for name in postures_r.keys()
     )
     if "home" not in dict(postures):
         raise postures_r.error("home", "missing required posture (the folded arm)")
@@ -115,6 +128,8 @@ def read_faults(root: TableReader, tag_ids: set[int]) -> Faults:
         image_noise=_noise(_enabled_table(r, "image_noise")),
         tag_occlusions=tuple(_occlusion(o, tag_ids) for o in r.tables("tag_occlusions")),
         dropped_frames=_dropped(_enabled_table(r, "dropped_frames")),
+        object_slip=_slip(_enabled_table(r, "object_slip")),
+        surface_pose=_surface(_enabled_table(r, "surface_pose")),
     )
     r.finish()
     return faults
@@ -177,6 +192,31 @@ def _dropped(r: TableReader | None) -> DroppedFramesFault:
         return DroppedFramesFault()
     f = DroppedFramesFault(
         r.boolean("enabled", True), r.number("probability", minimum=0.0, maximum=1.0)
+    )
+    r.finish()
+    return f
+
+
+def _slip(r: TableReader | None) -> ObjectSlipFault:
+    if r is None:
+        return ObjectSlipFault()
+    f = ObjectSlipFault(
+        r.boolean("enabled", True),
+        r.number("translation_m", minimum=0.0),
+        r.number("rotation_deg", minimum=0.0, maximum=180.0),
+        r.number("drift_m_s", 0.0, minimum=0.0),
+    )
+    r.finish()
+    return f
+
+
+def _surface(r: TableReader | None) -> SurfacePoseFault:
+    if r is None:
+        return SurfacePoseFault()
+    f = SurfacePoseFault(
+        r.boolean("enabled", True),
+        r.number("translation_m", minimum=0.0),
+        r.number("yaw_deg", minimum=0.0, maximum=180.0),
     )
     r.finish()
     return f

@@ -7,10 +7,18 @@ from pathlib import Path
 from typing import Any
 
 from components.scenario.errors import ScenarioError
-from components.scenario.load_objects import read_obstacles, read_part, read_tool
+from components.scenario.load_objects import (
+    read_box_object,
+    read_obstacles,
+    read_part,
+    read_pose,
+    read_surface,
+    read_tool,
+)
 from components.scenario.load_settings import read_camera, read_faults, read_robot, read_timing
 from components.scenario.reader import TableReader
 from components.scenario.scenario import Scenario
+from components.scenario.task import TASK_KINDS, BoxFlipTask, DeburringTask, Task
 
 FORMAT_VERSION = 1
 
@@ -33,25 +41,48 @@ def parse_scenario(data: dict[str, Any], file: str) -> Scenario:
     name, description = head.string("name"), head.string("description", "")
     head.finish()
     timing = read_timing(root.table("timing", {}))
-    tool = read_tool(root.table("tool"))
-    part = read_part(root.table("part"))
-    tag_ids = [t.id for t in (*part.tags, *tool.tags)]
+    robot = read_robot(root.table("robot"))
+    task = _read_task(root)
+    tag_ids = [
+        t.id
+        for tags in (
+            (task.part.tags, task.tool.tags)
+            if isinstance(task, DeburringTask)
+            else (task.surface.tags, task.box.tags)
+        )
+        for t in tags
+    ]
     if len(set(tag_ids)) != len(tag_ids):
-        raise root.error("part.tags", f"tag ids must be unique across objects, got {tag_ids}")
+        raise root.error("tags", f"tag ids must be unique across objects, got {tag_ids}")
     scenario = Scenario(
         name=name,
         description=description,
         source=file,
-        robot=read_robot(root.table("robot")),
+        robot=robot,
         timing=timing,
         camera=read_camera(root.table("camera", {}), timing),
-        tool=tool,
-        part=part,
+        task=task,
         obstacles=read_obstacles(root),
         faults=read_faults(root, set(tag_ids)),
     )
     root.finish()
     return scenario
+
+
+def _read_task(root: TableReader) -> Task:
+    """The `[task]` table (default: deburring) and the objects of that task."""
+    r = root.table("task", {})
+    kind = r.string("kind", "deburring")
+    if kind not in TASK_KINDS:
+        raise r.error("kind", f"expected one of {list(TASK_KINDS)}, got {kind!r}")
+    if kind == "deburring":
+        r.finish()
+        return DeburringTask(read_tool(root.table("tool")), read_part(root.table("part")))
+    goal = read_pose(r, "goal_in_surface")
+    r.finish()
+    return BoxFlipTask(
+        read_box_object(root.table("box")), read_surface(root.table("surface")), goal
+    )
 
 
 def parse_scenario_text(text: str, name: str) -> Scenario:

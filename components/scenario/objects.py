@@ -190,3 +190,74 @@ class TagPlacement:
     object_name: str
     size_m: float
     T_object_tag: tuple[tuple[float, ...], ...]
+
+
+@dataclass(frozen=True)
+class Handle:
+    """Where a gripper may hold a movable object.
+
+    Attributes:
+        name: Handle name (unique within the object).
+        pose: `T_object_handle`: where the gripper's grasp frame is when it holds the handle
+            (z is the approach direction, into the object).
+        clearance_m: How far (position) the grasp frame may be from the handle when the
+            gripper closes for the grasp to hold.
+    """
+
+    name: str
+    pose: Pose
+    clearance_m: float = 0.01
+
+
+@dataclass(frozen=True)
+class MovableObject:
+    """A rigid box the robot moves (the box of the box flip), resting on a surface at start.
+
+    Attributes:
+        name: Object name (also its frame name for vision and the planner).
+        size_m: Full edge lengths (x, y, z), in metres; the object frame is the box centre.
+        mass_kg: Mass, in kilograms.
+        pose: `T_world_object` at start.
+        color_rgb: Render colour.
+        handles: Where grippers may hold it.
+        tags: Tags on its faces.
+    """
+
+    name: str
+    size_m: Vec3
+    mass_kg: float
+    pose: Pose
+    color_rgb: RGB
+    handles: tuple[Handle, ...]
+    tags: tuple[Tag, ...]
+
+    def handle(self, name: str) -> Handle:
+        """The handle called `name` (KeyError if absent)."""
+        for handle in self.handles:
+            if handle.name == name:
+                return handle
+        raise KeyError(f"no handle {name!r}; handles: {[h.name for h in self.handles]}")
+
+
+@dataclass(frozen=True)
+class Surface:
+    """A static box objects are placed on (the table), with tags on it.
+
+    Attributes:
+        name: Surface name.
+        size_m: Full edge lengths (x, y, z), in metres; the surface frame is the box centre.
+        pose: `T_world_surface` (nominal; the simulator may offset it by a fault).
+        color_rgb: Render colour.
+        tags: Tags on its top face, in the surface frame.
+    """
+
+    name: str
+    size_m: Vec3
+    pose: Pose
+    color_rgb: RGB
+    tags: tuple[Tag, ...]
+
+    @property
+    def top_z_m(self) -> float:
+        """Height of the top face in the surface frame."""
+        return self.size_m[2] / 2.0

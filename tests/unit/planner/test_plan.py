@@ -116,7 +116,7 @@ def test_same_seed_same_plan_bit_for_bit(problem, plan) -> None:
 
 def _with_hole(scenario, hole: Hole):
     part = dataclasses.replace(scenario.part, holes=(hole,))
-    return dataclasses.replace(scenario, part=part)
+    return dataclasses.replace(scenario, task=dataclasses.replace(scenario.deburring, part=part))
 
 
 def test_out_of_reach_hole_is_a_failure_naming_it(scenario) -> None:
@@ -152,6 +152,7 @@ def test_hole_whose_tags_cannot_be_seen_is_a_failure_naming_it(scenario) -> None
         for t, sx in zip(scenario.part.tags, (-1, 1, -1, 1), strict=False)
     )
     part = dataclasses.replace(scenario.part, holes=scenario.part.holes[:1], tags=far)
-    result = plan_scenario(dataclasses.replace(scenario, part=part), 0)
+    task = dataclasses.replace(scenario.deburring, part=part)
+    result = plan_scenario(dataclasses.replace(scenario, task=task), 0)
     assert isinstance(result, PlanFailure)
     assert result.subject == scenario.part.holes[0].name and result.reason == "not_visible"
