@@ -20,6 +20,7 @@ import sapien
 from components.robot_model import RobotModel
 from components.scenario import Tool
 from sim import groups
+from sim.drive_targets import apply_targets, clip_velocity_command, integrate_targets
 from sim.errors import SimError
 from sim.poses import from_sapien, planar_sapien, to_sapien
 from sim.tags import write_tag_mesh
@@ -152,23 +153,17 @@ class SimRobot:
 
     def command(self, velocity: npt.ArrayLike) -> None:
         """Set the commanded joint velocities (spec order, rad/s or m/s; clipped to limits)."""
-        v = np.asarray(velocity, dtype=np.float64)
-        if v.shape != self._target.shape or not np.all(np.isfinite(v)):
-            raise SimError(f"joint velocity command must be {self._target.shape} finite values")
-        self._velocity = np.clip(v, -self.velocity_limit, self.velocity_limit)
+        self._velocity = clip_velocity_command(velocity, self.velocity_limit)
 
     def advance(self, dt_s: float) -> None:
         """Integrate the command into the drive targets for one physics step of `dt_s`."""
-        target = self._target + self._velocity * dt_s
-        clipped = np.clip(target, self.lower, self.upper)
-        self._velocity = np.where(clipped != target, 0.0, self._velocity)
-        self._target = clipped
+        self._target, self._velocity = integrate_targets(
+            self._target, self._velocity, self.lower, self.upper, dt_s
+        )
         self._apply()
 
     def _apply(self) -> None:
-        for joint, target, velocity in zip(self._joints, self._target, self._velocity, strict=True):
-            joint.set_drive_target(float(target))
-            joint.set_drive_velocity_target(float(velocity))
+        apply_targets(self._joints, self._target, self._velocity)
 
     def joint_positions(self) -> npt.NDArray[np.float64]:
         """True joint positions, spec order (rad or m)."""
