@@ -33,6 +33,7 @@ bench: setup
 	$(PY) bench/vision.py
 	$(PY) bench/sim.py
 	$(PY) bench/plan.py
+	$(PY) bench/balance.py
 	$(PY) bench/replay.py
 
 lint: setup
