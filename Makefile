@@ -32,6 +32,7 @@ bench: setup
 	$(PY) bench/controller.py
 	$(PY) bench/vision.py
 	$(PY) bench/sim.py
+	$(PY) bench/talos_sim.py
 	$(PY) bench/plan.py
 	$(PY) bench/balance.py
 	$(PY) bench/replay.py
