@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 import sapien
 
+from components.robot_model import RobotModel
 from sim.errors import SimError
 
 
@@ -64,3 +65,64 @@ def apply_targets(
     for joint, q, v in zip(joints, target, velocity, strict=True):
         joint.set_drive_target(float(q))
         joint.set_drive_velocity_target(float(v))
+
+
+class JointDrives:
+    """The actuated joints of an articulation, in spec order, following velocity commands.
+
+    Holds the drive targets and the command; the joint state itself lives in PhysX.
+    """
+
+    def __init__(self, articulation: sapien.physx.PhysxArticulation, robot_model: RobotModel):
+        """Match SAPIEN's active joints to the spec's actuated joints.
+
+        Raises:
+            SimError: If SAPIEN's joints differ from the spec's.
+        """
+        self.articulation = articulation
+        self.names = robot_model.spec.actuated_joints
+        active = [j.name for j in articulation.active_joints]
+        missing = [n for n in self.names if n not in active]
+        if missing or len(active) != len(self.names):
+            raise SimError(
+                f"SAPIEN joints {sorted(active)} differ from the spec ({missing} missing)"
+            )
+        self.to_sapien = np.array([active.index(n) for n in self.names])
+        self.joints = [articulation.active_joints[i] for i in self.to_sapien]
+        model = robot_model.model
+        q_index, v_index = list(robot_model.actuated_q_index), list(robot_model.actuated_v_index)
+        self.lower = np.asarray(model.lowerPositionLimit[q_index], dtype=np.float64)
+        self.upper = np.asarray(model.upperPositionLimit[q_index], dtype=np.float64)
+        self.velocity_limit = np.asarray(model.velocityLimit[v_index], dtype=np.float64)
+        self.target = np.zeros(len(self.joints))
+        self.velocity = np.zeros(len(self.joints))
+
+    def reset(self, q: npt.ArrayLike) -> None:
+        """Teleport the joints to `q` (spec order, clipped to the limits) at rest, targets there."""
+        q = np.clip(np.asarray(q, dtype=np.float64), self.lower, self.upper)
+        qpos = np.zeros(len(q))
+        qpos[self.to_sapien] = q
+        self.articulation.set_qpos(qpos.astype(np.float32))
+        self.articulation.set_qvel(np.zeros(len(q), dtype=np.float32))
+        self.target = q.copy()
+        self.velocity = np.zeros(len(q))
+        apply_targets(self.joints, self.target, self.velocity)
+
+    def command(self, velocity: npt.ArrayLike) -> None:
+        """Set the commanded joint velocities (spec order, rad/s or m/s; clipped to limits)."""
+        self.velocity = clip_velocity_command(velocity, self.velocity_limit)
+
+    def advance(self, dt_s: float) -> None:
+        """Integrate the command into the drive targets for one physics step of `dt_s`."""
+        self.target, self.velocity = integrate_targets(
+            self.target, self.velocity, self.lower, self.upper, dt_s
+        )
+        apply_targets(self.joints, self.target, self.velocity)
+
+    def positions(self) -> npt.NDArray[np.float64]:
+        """True joint positions, spec order (rad or m)."""
+        return np.asarray(self.articulation.get_qpos(), dtype=np.float64)[self.to_sapien]
+
+    def velocities(self) -> npt.NDArray[np.float64]:
+        """True joint velocities, spec order (rad/s or m/s)."""
+        return np.asarray(self.articulation.get_qvel(), dtype=np.float64)[self.to_sapien]

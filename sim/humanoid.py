@@ -34,7 +34,7 @@ from components.robot_model import (
 from components.scenario import CameraSettings
 from sim import groups
 from sim.camera import mount_head_camera
-from sim.drive_targets import apply_targets, clip_velocity_command, integrate_targets
+from sim.drive_targets import JointDrives
 from sim.errors import SimError
 from sim.poses import from_sapien, to_sapien
 from sim.scene import create_scene
@@ -138,24 +138,14 @@ class Humanoid:
             raise SimError(f"{robot_model.spec.name} is not a free-floating robot")
         self.robot_model = robot_model
         self.articulation = _load_articulation(scene, robot_model.urdf_text, drives.friction)
-        self.joint_names = robot_model.spec.actuated_joints
-        active = [j.name for j in self.articulation.active_joints]
-        if sorted(active) != sorted(self.joint_names):
-            raise SimError(f"SAPIEN joints {sorted(active)} differ from the spec")
-        self._to_sapien = np.array([active.index(n) for n in self.joint_names])
-        self._joints = [self.articulation.active_joints[i] for i in self._to_sapien]
-        model = robot_model.model
-        q_index, v_index = list(robot_model.actuated_q_index), list(robot_model.actuated_v_index)
-        self.lower = np.asarray(model.lowerPositionLimit[q_index], dtype=np.float64)
-        self.upper = np.asarray(model.upperPositionLimit[q_index], dtype=np.float64)
-        self.velocity_limit = np.asarray(model.velocityLimit[v_index], dtype=np.float64)
+        self.drives = JointDrives(self.articulation, robot_model)
+        self.joint_names = self.drives.names
+        self.velocity_limit = self.drives.velocity_limit
         self.links = {link.name: link for link in self.articulation.links}
-        for joint in self._joints:
+        for joint in self.drives.joints:
             joint.set_drive_properties(
                 drives.stiffness, drives.damping, drives.force_limit, "force"
             )
-        self._target = np.zeros(len(self._joints))
-        self._velocity = np.zeros(len(self._joints))
 
     @property
     def mass_kg(self) -> float:
@@ -164,40 +154,30 @@ class Humanoid:
 
     def reset(self, q_joints: npt.ArrayLike, T_world_root: npt.ArrayLike) -> None:
         """Teleport the robot at rest: joints (spec order) and root pose (4x4); targets there."""
-        q = np.clip(np.asarray(q_joints, dtype=np.float64), self.lower, self.upper)
-        qpos = np.zeros(len(q))
-        qpos[self._to_sapien] = q
         self.articulation.set_root_pose(to_sapien(T_world_root))
-        self.articulation.set_qpos(qpos.astype(np.float32))
-        self.articulation.set_qvel(np.zeros(len(q), dtype=np.float32))
         self.articulation.set_root_linear_velocity(np.zeros(3, dtype=np.float32))
         self.articulation.set_root_angular_velocity(np.zeros(3, dtype=np.float32))
-        self._target = q.copy()
-        self._velocity = np.zeros(len(q))
-        apply_targets(self._joints, self._target, self._velocity)
+        self.drives.reset(q_joints)
 
     def set_velocity_command(self, joint_velocities: npt.ArrayLike) -> None:
         """Set the commanded joint velocities (spec order, rad/s; clipped to the limits)."""
-        self._velocity = clip_velocity_command(joint_velocities, self.velocity_limit)
+        self.drives.command(joint_velocities)
 
     def advance(self, dt_s: float) -> None:
         """Integrate the command into the drive targets for one physics step of `dt_s`."""
-        self._target, self._velocity = integrate_targets(
-            self._target, self._velocity, self.lower, self.upper, dt_s
-        )
-        apply_targets(self._joints, self._target, self._velocity)
+        self.drives.advance(dt_s)
 
     def joint_positions(self) -> npt.NDArray[np.float64]:
         """True joint positions, spec order (rad)."""
-        return np.asarray(self.articulation.get_qpos(), dtype=np.float64)[self._to_sapien]
+        return self.drives.positions()
 
     def joint_velocities(self) -> npt.NDArray[np.float64]:
         """True joint velocities, spec order (rad/s)."""
-        return np.asarray(self.articulation.get_qvel(), dtype=np.float64)[self._to_sapien]
+        return self.drives.velocities()
 
     def drive_targets(self) -> npt.NDArray[np.float64]:
         """Current drive targets, spec order."""
-        return self._target.copy()
+        return self.drives.target.copy()
 
     def root_pose(self) -> npt.NDArray[np.float64]:
         """True world pose of the root link (the free-flyer's frame), 4x4."""

@@ -20,7 +20,7 @@ import sapien
 from components.robot_model import RobotModel
 from components.scenario import Tool
 from sim import groups
-from sim.drive_targets import apply_targets, clip_velocity_command, integrate_targets
+from sim.drive_targets import JointDrives
 from sim.errors import SimError
 from sim.poses import from_sapien, planar_sapien, to_sapien
 from sim.tags import write_tag_mesh
@@ -109,31 +109,16 @@ class SimRobot:
             lb.collision_groups = list(groups.ROBOT_GROUPS)
         _add_tool_link(builder, tool, np.asarray(T_holder_tool, dtype=np.float64), assets)
         self.articulation = builder.build(fix_root_link=True)
-        self.joint_names = robot_model.spec.actuated_joints
-        by_name = {j.name: j for j in self.articulation.active_joints}
-        missing = [n for n in self.joint_names if n not in by_name]
-        if missing or len(by_name) != len(self.joint_names):
-            raise SimError(
-                f"SAPIEN joints {sorted(by_name)} differ from the spec ({missing} missing)"
-            )
-        self._joints = [by_name[n] for n in self.joint_names]
-        active = [j.name for j in self.articulation.active_joints]
-        self._to_sapien = np.array([active.index(n) for n in self.joint_names])
-        model = robot_model.model
-        self.lower = np.array([model.lowerPositionLimit[i] for i in robot_model.actuated_q_index])
-        self.upper = np.array([model.upperPositionLimit[i] for i in robot_model.actuated_q_index])
-        self.velocity_limit = np.array(
-            [model.velocityLimit[i] for i in robot_model.actuated_v_index]
-        )
+        self.drives = JointDrives(self.articulation, robot_model)
+        self.joint_names = self.drives.names
+        self.velocity_limit = self.drives.velocity_limit
         self.links = {link.name: link for link in self.articulation.links}
         self.tool_link = self.links[tool.name]
         for link in self.articulation.links:
             link.disable_gravity = True
-        for joint in self._joints:
+        for joint in self.drives.joints:
             k, c = gains.prismatic if joint.type == "prismatic" else gains.revolute
             joint.set_drive_properties(k, c, 1e6, "force")
-        self._target = np.zeros(len(self._joints))
-        self._velocity = np.zeros(len(self._joints))
 
     @classmethod
     def asset_folder(cls) -> Path:
@@ -142,40 +127,27 @@ class SimRobot:
 
     def reset(self, q: npt.ArrayLike) -> None:
         """Teleport the joints to `q` (spec order) at rest, drive targets there too."""
-        q = np.clip(np.asarray(q, dtype=np.float64), self.lower, self.upper)
-        qpos = np.zeros(len(q))
-        qpos[self._to_sapien] = q
-        self.articulation.set_qpos(qpos.astype(np.float32))
-        self.articulation.set_qvel(np.zeros(len(q), dtype=np.float32))
-        self._target = q.copy()
-        self._velocity = np.zeros(len(q))
-        self._apply()
+        self.drives.reset(q)
 
     def command(self, velocity: npt.ArrayLike) -> None:
         """Set the commanded joint velocities (spec order, rad/s or m/s; clipped to limits)."""
-        self._velocity = clip_velocity_command(velocity, self.velocity_limit)
+        self.drives.command(velocity)
 
     def advance(self, dt_s: float) -> None:
         """Integrate the command into the drive targets for one physics step of `dt_s`."""
-        self._target, self._velocity = integrate_targets(
-            self._target, self._velocity, self.lower, self.upper, dt_s
-        )
-        self._apply()
-
-    def _apply(self) -> None:
-        apply_targets(self._joints, self._target, self._velocity)
+        self.drives.advance(dt_s)
 
     def joint_positions(self) -> npt.NDArray[np.float64]:
         """True joint positions, spec order (rad or m)."""
-        return np.asarray(self.articulation.get_qpos(), dtype=np.float64)[self._to_sapien]
+        return self.drives.positions()
 
     def joint_velocities(self) -> npt.NDArray[np.float64]:
         """True joint velocities, spec order (rad/s or m/s)."""
-        return np.asarray(self.articulation.get_qvel(), dtype=np.float64)[self._to_sapien]
+        return self.drives.velocities()
 
     def drive_targets(self) -> npt.NDArray[np.float64]:
         """Current drive targets, spec order."""
-        return self._target.copy()
+        return self.drives.target.copy()
 
     def set_base_pose(self, x_m: float, y_m: float, yaw_rad: float) -> None:
         """Place the (kinematic) root at a planar pose."""
