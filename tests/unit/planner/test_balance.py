@@ -30,6 +30,7 @@ from components.robot_model import (
     srdf_path,
     talos_spec,
 )
+from tests.unit.planner.jacobians import assert_jacobian_matches_finite_differences
 
 MIN_MARGIN_M = 0.03  # the balance margin
 
@@ -153,16 +154,5 @@ def test_jacobians_match_finite_differences(robot: RobotModel, half_sitting: np.
     lo = np.r_[-np.ones(7), model.lowerPositionLimit[7:]]
     hi = np.r_[np.ones(7), model.upperPositionLimit[7:]]
     pin.seed(3)
-    h = 1e-7
-    for _ in range(3):
-        q = pin.randomConfiguration(model, lo, hi)  # random free-flyer orientation too
-        _e, J = cs.compute(q)
-        J_fd = np.zeros_like(J)
-        for k in range(model.nv):
-            dv = np.zeros(model.nv)
-            dv[k] = h
-            J_fd[:, k] = (
-                cs.compute(pin.integrate(model, q, dv)).error
-                - cs.compute(pin.integrate(model, q, -dv)).error
-            ) / (2 * h)
-        assert np.max(np.abs(J - J_fd)) < 1e-5 * max(1.0, np.max(np.abs(J)))
+    for _ in range(3):  # random free-flyer orientation too
+        assert_jacobian_matches_finite_differences(cs, pin.randomConfiguration(model, lo, hi))

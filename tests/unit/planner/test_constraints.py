@@ -17,6 +17,7 @@ from components.planner.constraints import (
 )
 from components.planner.projector import JointBounds, project
 from components.robot_model import ExtraFrame, build_robot_model, tiago_spec
+from tests.unit.planner.jacobians import assert_jacobian_matches_finite_differences
 
 T_TIP = ((1.0, 0, 0, 0.0), (0, 1.0, 0, 0.0), (0, 0, 1.0, 0.2), (0, 0, 0, 1.0))
 
@@ -73,18 +74,7 @@ def test_jacobian_matches_finite_differences(model: pin.Model, index: int) -> No
     constraint = _constraints(model)[index]
     cs = ConstraintSet(model, (constraint,))
     for _ in range(5):
-        q = _random_q(model, rng)
-        _e0, J = cs.compute(q)
-        h = 1e-7
-        J_fd = np.zeros_like(J)
-        for k in range(model.nv):
-            dv = np.zeros(model.nv)
-            dv[k] = h
-            J_fd[:, k] = (
-                cs.compute(pin.integrate(model, q, dv)).error
-                - cs.compute(pin.integrate(model, q, -dv)).error
-            ) / (2 * h)
-        assert np.max(np.abs(J - J_fd)) < 1e-5 * max(1.0, np.max(np.abs(J)))
+        assert_jacobian_matches_finite_differences(cs, _random_q(model, rng))
 
 
 def test_leaf_constraint_complements_placement(model: pin.Model) -> None:
