@@ -130,3 +130,47 @@ def apply_image_faults(
         n = rng_for(seed, 2, frame_index).normal(0.0, noise.sigma, size=out.shape)
         out = np.clip(np.rint(out + n), 0, 255).astype(np.uint8)
     return out
+
+
+@dataclass(frozen=True)
+class BoxFlipFaultSample:
+    """The box-flip faults of one run, drawn from its seed (their own stream: drawing them
+    changes none of `sample_faults`' values).
+
+    Attributes:
+        surface_offset: (dx_m, dy_m, dyaw_rad): the table stands at its nominal position +
+            (dx, dy, 0), turned by dyaw about the vertical through its centre.
+        T_slip: Offset of the box in the gripper at grasp time, in the handle frame:
+            held handle = handle at closing @ T_slip, 4x4.
+        drift_direction: Unit direction of the slow slide while held, handle frame, (3,).
+    """
+
+    surface_offset: tuple[float, float, float]
+    T_slip: tuple[tuple[float, ...], ...]
+    drift_direction: tuple[float, float, float]
+
+
+def sample_box_flip_faults(scenario: Scenario, seed: int) -> BoxFlipFaultSample:
+    """Draw the table-pose and slip faults of the run `seed` (all drawn whatever is enabled).
+
+    Table: offset uniform in a disc of `surface_pose.translation_m`, yaw uniform in
+    ±`yaw_deg`. Slip: translation uniform in a ball of `object_slip.translation_m`, rotation
+    about a uniform axis by an angle uniform in ±`rotation_deg`.
+    """
+    f = scenario.faults
+    rng = rng_for(seed, 3)
+    radius = f.surface_pose.translation_m * math.sqrt(rng.uniform())
+    heading = rng.uniform(-math.pi, math.pi)
+    dyaw = math.radians(f.surface_pose.yaw_deg) * rng.uniform(-1.0, 1.0)
+    surface = (radius * math.cos(heading), radius * math.sin(heading), dyaw)
+    slip = f.object_slip
+    t = _unit(rng, 3) * slip.translation_m * rng.uniform() ** (1.0 / 3.0)
+    R = _rotation(_unit(rng, 3), math.radians(slip.rotation_deg) * rng.uniform(-1.0, 1.0))
+    T = np.eye(4)
+    T[:3, :3], T[:3, 3] = R, t
+    drift = _unit(rng, 3)
+    return BoxFlipFaultSample(
+        surface_offset=surface if f.surface_pose.enabled else (0.0, 0.0, 0.0),
+        T_slip=matrix_tuple(T if slip.enabled else np.eye(4)),
+        drift_direction=(float(drift[0]), float(drift[1]), float(drift[2])),
+    )

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 import sapien
 
-from components.scenario import Obstacle, Part
+from components.scenario import Obstacle, Part, Tag
 from sim import groups
 from sim.meshes import prism
 from sim.plate import decompose_plate
@@ -86,13 +87,25 @@ def build_part(scene: sapien.Scene, part: Part, assets: Path) -> sapien.Entity:
     return entity
 
 
+def add_tag_visuals(builder: sapien.ActorBuilder, tags: Sequence[Tag], assets: Path) -> None:
+    """Add each tag as a textured quad visual at its pose in the builder's body frame.
+
+    Args:
+        builder: The actor builder of the body carrying the tags (static or dynamic: the tags
+            move with it).
+        tags: The tags, poses in the body's frame.
+        assets: Folder for generated tag meshes.
+    """
+    for tag in tags:
+        obj = write_tag_mesh(tag.id, tag.size_m, assets)
+        builder.add_visual_from_file(str(obj), to_sapien(tag.pose.matrix()))
+
+
 def _add_tags(scene: sapien.Scene, part: Part, entity: sapien.Entity, assets: Path) -> None:
     if not part.tags:
         return
     builder = scene.create_actor_builder()
-    for tag in part.tags:
-        obj = write_tag_mesh(tag.id, tag.size_m, assets)
-        builder.add_visual_from_file(str(obj), to_sapien(tag.pose.matrix()))
+    add_tag_visuals(builder, part.tags, assets)
     builder.set_initial_pose(entity.pose)
     builder.build_static(name=f"{part.name}_tags")
 

@@ -1,4 +1,8 @@
-"""Render the head camera and an overview camera of a scenario, for a person to look at."""
+"""Render the head camera and an overview camera of a scenario, for a person to look at.
+
+Tiago's deburring world (`sim/world.py`) or Talos's box-flip world (`sim/box_flip_world.py`),
+by the scenario's task.
+"""
 
 from __future__ import annotations
 
@@ -9,7 +13,9 @@ import numpy as np
 import numpy.typing as npt
 
 from components.scenario import Scenario
+from components.scenario.task import BoxFlipTask
 from sim.base import PlanarPose
+from sim.box_flip_world import BoxFlipWorld
 from sim.camera import add_free_camera, capture_rgb
 from sim.world import World
 
@@ -35,12 +41,37 @@ def render_snapshot(
         posture: Named posture of the robot.
         base: Base pose (default: the scenario's start pose).
     """
+    if isinstance(scenario.task, BoxFlipTask):
+        return _render_box_flip(scenario, seed, posture, base)
     world = World(scenario, seed)
     try:
         world.reset_robot(scenario.robot.posture(posture), base or world.true_base_pose())
         world.step()
         eye, target = overview_eye(scenario)
         overview = add_free_camera(world.scene, eye, target, 640, 480, 55.0)
+        head = world.capture()
+        if head is None:
+            head = world.render_true()
+        head = cv2.resize(head, (640, 480))
+        return np.concatenate([head, capture_rgb(world.scene, overview)], axis=1)
+    finally:
+        world.close()
+
+
+def _render_box_flip(
+    scenario: Scenario, seed: int, posture: str, base: PlanarPose | None
+) -> npt.NDArray[np.uint8]:
+    world = BoxFlipWorld(scenario, seed)
+    try:
+        start = PlanarPose(*scenario.robot.base_start.as_tuple())
+        world.reset_robot(scenario.robot.posture(posture), base or start)
+        world.step()
+        # From the robot's right front, the whole robot and the table in view.
+        target = (world.T_world_root()[:3, 3] + world.T_world_surface()[:3, 3]) / 2
+        target[2] = 0.8
+        overview = add_free_camera(
+            world.scene, target + np.array([0.9, -2.4, 0.9]), target, 640, 480, 55.0
+        )
         head = world.capture()
         if head is None:
             head = world.render_true()

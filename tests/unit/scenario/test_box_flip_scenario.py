@@ -61,7 +61,7 @@ def test_a_posture_from_the_srdf_takes_the_overrides() -> None:
     joints = talos_spec().actuated_joints
     home = s.robot.home
     for name, value, reference in zip(joints, home, half_sitting, strict=True):
-        assert value == (0.7 if name == "head_1_joint" else reference), name
+        assert value == (0.78 if name == "head_1_joint" else reference), name
     assert half_sitting[joints.index("leg_left_4_joint")] > 0.5  # knees bent: not neutral
 
 

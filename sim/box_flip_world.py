@@ -1,0 +1,269 @@
+"""The simulated world of a box-flip scenario: Talos standing at a table, a box lying on it.
+
+The humanoid counterpart of `sim/world.py`: the same seeded faults (`sim/faults.py`), no clock
+read. The table is a static box at its nominal pose ⊕ the sampled `surface_pose` fault, and
+the box lies on it where the scenario puts it relative to the nominal table (so it moves with
+the table: the task's goal is in the table frame). The box is a dynamic rigid body with the
+scenario's mass. A grasp is the rigid attachment of `sim/attachment.py`, made only when the
+gripper's grasp frame is within the handle's tolerance; the `object_slip` offset is applied by
+moving the box in the gripper at that moment.
+
+Not simulated yet: the slip's slow drift while held (`drift_direction` is sampled).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Final
+
+import numpy as np
+import numpy.typing as npt
+import sapien
+
+from components.robot_model import RobotModel, build_robot_model
+from components.scenario import Scenario
+from components.scenario.objects import Handle, MovableObject, Surface
+from components.scenario.task import BoxFlipTask
+from sim import faults as fault_lib
+from sim import groups
+from sim.attachment import Attachment, attach, detach, within_grasp_tolerance
+from sim.base import PlanarPose
+from sim.camera import capture_rgb, set_camera_shader
+from sim.errors import SimError
+from sim.humanoid import StandingScene, build_standing_scene, standing_root_pose, tilt_angle
+from sim.poses import from_sapien, to_sapien
+from sim.scene import add_tag_visuals
+
+# A closing gripper centres a slightly turned handle between its fingers up to about this
+# angle (the fingers' chamfers); beyond it the grasp is refused like one out of `clearance_m`.
+GRASP_ANGLE_TOLERANCE_RAD: Final = math.radians(5.0)
+
+
+def _material(rgb: tuple[float, float, float]) -> sapien.render.RenderMaterial:
+    return sapien.render.RenderMaterial(base_color=[*rgb, 1.0], roughness=0.8)
+
+
+def surface_pose_with_offset(
+    T_nominal: npt.ArrayLike, offset: tuple[float, float, float]
+) -> npt.NDArray[np.float64]:
+    """Nominal pose moved by (dx m, dy m) and turned by dyaw rad about the vertical through it."""
+    dx, dy, dyaw = offset
+    c, s = math.cos(dyaw), math.sin(dyaw)
+    T = np.array(T_nominal, dtype=np.float64)
+    T[:3, :3] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ T[:3, :3]
+    T[:3, 3] += (dx, dy, 0.0)
+    return T
+
+
+def _build_table(
+    scene: sapien.Scene, surface: Surface, T_world: npt.NDArray[np.float64], assets: Path
+) -> sapien.Entity:
+    builder = scene.create_actor_builder()
+    half = [s / 2 for s in surface.size_m]
+    builder.add_box_collision(sapien.Pose(), half)
+    builder.add_box_visual(sapien.Pose(), half, material=_material(surface.color_rgb))
+    add_tag_visuals(builder, surface.tags, assets)
+    builder.collision_groups = list(groups.WORLD_GROUPS)
+    builder.set_initial_pose(to_sapien(T_world))
+    return builder.build_static(name=surface.name)
+
+
+def _build_box(
+    scene: sapien.Scene, box: MovableObject, T_world: npt.NDArray[np.float64], assets: Path
+) -> sapien.Entity:
+    builder = scene.create_actor_builder()
+    half = [s / 2 for s in box.size_m]
+    builder.add_box_collision(sapien.Pose(), half, density=box.mass_kg / math.prod(box.size_m))
+    builder.add_box_visual(sapien.Pose(), half, material=_material(box.color_rgb))
+    add_tag_visuals(builder, box.tags, assets)
+    builder.collision_groups = list(groups.FREE_GROUPS)
+    builder.set_initial_pose(to_sapien(T_world))
+    entity = builder.build(name=box.name)
+    body = entity.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
+    body.mass = box.mass_kg
+    body.set_sleep_threshold(0.0)  # a sleeping box would not notice the table or a release
+    return entity
+
+
+class BoxFlipWorld:
+    """One simulated run of a box-flip scenario with a seed; time advances only by `step`."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        seed: int,
+        *,
+        render: bool = True,
+        shader: str = "minimal",
+        robot_model: RobotModel | None = None,
+        image_size: tuple[int, int] | None = None,
+    ) -> None:
+        """Build floor, Talos standing at its start pose in `home`, the table and the box.
+
+        Args:
+            scenario: A box-flip scenario.
+            seed: Run seed (all faults are drawn from it).
+            render: Whether to mount the head camera (False: physics only).
+            shader: Camera shader, ``minimal`` (fast) or ``default``.
+            robot_model: A prebuilt model of `scenario.robot_spec()` (built if None).
+            image_size: (width, height) of the head camera instead of the scenario's (same
+                field of view), e.g. smaller for fast tests.
+        """
+        if not isinstance(scenario.task, BoxFlipTask):
+            raise SimError(f"{scenario.name}: task {scenario.task.kind!r} is not a box flip")
+        self.scenario, self.seed, self.task = scenario, seed, scenario.task
+        self.robot_model = robot_model or build_robot_model(scenario.robot_spec())
+        self.dt_s = scenario.timing.physics_dt_s
+        n_joints = len(self.robot_model.spec.actuated_joints)
+        self.faults = fault_lib.sample_faults(scenario, seed, (False,) * n_joints)
+        self.box_faults = fault_lib.sample_box_flip_faults(scenario, seed)
+        camera = scenario.camera
+        if image_size is not None:
+            camera = dataclasses.replace(camera, width_px=image_size[0], height_px=image_size[1])
+        self.camera_settings = camera
+        if render:
+            set_camera_shader(shader)
+        self._standing: StandingScene = build_standing_scene(
+            dt_s=self.dt_s, robot_model=self.robot_model, camera=camera if render else None
+        )
+        self.scene, self.robot, self.camera = (
+            self._standing.scene,
+            self._standing.robot,
+            self._standing.camera,
+        )
+        self._assets = Path(tempfile.mkdtemp(prefix="sim_assets_"))
+        surface = self.task.surface
+        self.T_world_surface_true = surface_pose_with_offset(
+            surface.pose.matrix(), self.box_faults.surface_offset
+        )
+        self.table = _build_table(self.scene, surface, self.T_world_surface_true, self._assets)
+        T_surface_box = np.linalg.inv(surface.pose.matrix()) @ self.task.box.pose.matrix()
+        self.box = _build_box(
+            self.scene, self.task.box, self.T_world_surface_true @ T_surface_box, self._assets
+        )
+        self._box_body = self.box.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
+        self.held: Attachment | None = None
+        self.held_by: str | None = None
+        self.time_ns = 0
+        self.reset_robot(scenario.robot.home, PlanarPose(*scenario.robot.base_start.as_tuple()))
+
+    def close(self) -> None:
+        """Release the scene and delete the generated assets."""
+        self.scene = None  # type: ignore[assignment]
+        shutil.rmtree(self._assets, ignore_errors=True)
+
+    # ---- commands and time ------------------------------------------------------------
+    def reset_robot(self, joints: npt.ArrayLike, base: PlanarPose) -> None:
+        """Teleport the robot standing (soles on the floor) at rest: joints, root on the floor."""
+        T_root = standing_root_pose(self.robot_model, joints, base.x_m, base.y_m, base.yaw_rad)
+        self.robot.reset(joints, T_root)
+
+    def command(self, joint_velocity: npt.ArrayLike) -> None:
+        """Set the joint velocity command (spec order, rad/s) held until the next call."""
+        self.robot.set_velocity_command(joint_velocity)
+
+    def step(self, n: int = 1) -> None:
+        """Advance `n` physics steps."""
+        self._standing.step(n)
+        self.time_ns += n * self.scenario.timing.physics_dt_ns
+
+    # ---- the gripper ------------------------------------------------------------------
+    def close_gripper(
+        self, link: str, handle: str, T_link_grasp: npt.ArrayLike | None = None
+    ) -> bool:
+        """Close a gripper on a handle of the box: grasp it if the gripper is close enough.
+
+        The grasp holds when the grasp frame is within the handle's `clearance_m` and
+        `GRASP_ANGLE_TOLERANCE_RAD` of the handle (`within_grasp_tolerance`). The box is
+        then moved in the gripper by the sampled slip (held handle = handle now @ T_slip,
+        the residual misalignment kept) and welded to the link there.
+
+        Args:
+            link: The gripper's link (e.g. ``gripper_left_base_link``).
+            handle: Name of the box's handle.
+            T_link_grasp: The grasp frame in the link frame, 4x4 (default: the link frame).
+
+        Returns:
+            Whether the box is now held by this gripper.
+
+        Raises:
+            SimError: If the box is already held.
+        """
+        if self.held is not None:
+            raise SimError(f"the box is already held by {self.held_by}")
+        T_world_grasp = self.T_world_grasp(link, T_link_grasp)
+        h: Handle = self.task.box.handle(handle)
+        T_box_handle = h.pose.matrix()
+        T_world_handle = self.T_world_box() @ T_box_handle
+        if not within_grasp_tolerance(
+            T_world_grasp, T_world_handle, h.clearance_m, GRASP_ANGLE_TOLERANCE_RAD
+        ):
+            return False
+        T_grasp_handle = (
+            np.linalg.inv(T_world_grasp) @ T_world_handle @ np.array(self.box_faults.T_slip)
+        )
+        self.set_box_pose(T_world_grasp @ T_grasp_handle @ np.linalg.inv(T_box_handle))
+        self.held, self.held_by = attach(self.box, self.robot.links[link]), link
+        return True
+
+    def open_gripper(self) -> None:
+        """Release the box (nothing if it is not held)."""
+        if self.held is not None:
+            detach(self.held)
+            self.held, self.held_by = None, None
+
+    def T_world_grasp(
+        self, link: str, T_link_grasp: npt.ArrayLike | None = None
+    ) -> npt.NDArray[np.float64]:
+        """True pose of a grasp frame on a robot link, 4x4."""
+        T = self.robot.link_pose(link)
+        return T if T_link_grasp is None else T @ np.asarray(T_link_grasp, dtype=np.float64)
+
+    def set_box_pose(self, T_world_box: npt.ArrayLike) -> None:
+        """Teleport the box at rest (tests, resets)."""
+        self.box.set_pose(to_sapien(T_world_box))
+        self._box_body.set_linear_velocity(np.zeros(3))
+        self._box_body.set_angular_velocity(np.zeros(3))
+
+    # ---- sensors (with faults) --------------------------------------------------------
+    def encoder_positions(self) -> npt.NDArray[np.float64]:
+        """Joint encoder readings: true positions + offsets (spec order, rad)."""
+        return self.robot.joint_positions() + np.array(self.faults.encoder_offsets)
+
+    def render_true(self) -> npt.NDArray[np.uint8]:
+        """The head camera image without image faults, (h, w, 3) uint8 RGB."""
+        if self.camera is None:
+            raise SimError("the world was built with render=False")
+        return capture_rgb(self.scene, self.camera)
+
+    def capture(self) -> npt.NDArray[np.uint8] | None:
+        """The head camera image with its noise (None when the frame is dropped)."""
+        index = self.time_ns // self.scenario.camera.period_ns
+        if fault_lib.frame_dropped(self.scenario, self.seed, index):
+            return None
+        return fault_lib.apply_image_faults(self.render_true(), self.scenario, self.seed, index, [])
+
+    # ---- ground truth -----------------------------------------------------------------
+    def T_world_box(self) -> npt.NDArray[np.float64]:
+        """True pose of the box, 4x4."""
+        return from_sapien(self.box.pose)
+
+    def T_world_surface(self) -> npt.NDArray[np.float64]:
+        """True pose of the table (nominal ⊕ fault), 4x4."""
+        return from_sapien(self.table.pose)
+
+    def T_world_root(self) -> npt.NDArray[np.float64]:
+        """True pose of the robot's root (free-flyer frame), 4x4."""
+        return self.robot.root_pose()
+
+    def root_tilt_rad(self) -> float:
+        """Angle between the root's z axis and the vertical, in radians."""
+        return tilt_angle(self.T_world_root())
+
+    def T_world_camera(self) -> npt.NDArray[np.float64]:
+        """True pose of the camera's optical frame, 4x4."""
+        return self.robot.link_pose(self.scenario.camera.frame)

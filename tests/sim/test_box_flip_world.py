@@ -1,0 +1,148 @@
+"""Talos stands at the table with the box on it, sees their tags, grasps within tolerance."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from components.robot_model import RobotModel, build_robot_model
+from components.scenario import Faults, Scenario, load_scenario
+from sim.attachment import grasp_error
+from sim.box_flip_world import GRASP_ANGLE_TOLERANCE_RAD, BoxFlipWorld
+from sim.faults import sample_box_flip_faults
+from sim.tags import tag_dictionary
+
+pytestmark = pytest.mark.sim
+BOX_FLIP = Path(__file__).resolve().parents[2] / "scenarios" / "box_flip.toml"
+GRIPPER = "gripper_left_base_link"
+
+
+@pytest.fixture(scope="module")
+def box_flip() -> Scenario:
+    return load_scenario(BOX_FLIP)
+
+
+@pytest.fixture(scope="module")
+def talos(box_flip: Scenario) -> RobotModel:
+    return build_robot_model(box_flip.robot_spec())
+
+
+def _world(scenario: Scenario, talos: RobotModel, seed: int = 0, **kw: object) -> BoxFlipWorld:
+    return BoxFlipWorld(scenario, seed, robot_model=talos, **{"render": False, **kw})
+
+
+def _turn(axis: int, angle_rad: float) -> np.ndarray:
+    """A 4x4 rotation about x (0), y (1) or z (2)."""
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    i, j = [k for k in range(3) if k != axis]
+    T = np.eye(4)
+    T[i, i], T[i, j], T[j, i], T[j, j] = c, -s, s, c
+    return T
+
+
+def test_box_rests_on_the_table_and_the_robot_stands(box_flip: Scenario, talos: RobotModel) -> None:
+    world = _world(box_flip, talos, seed=1)
+    np.testing.assert_allclose(world.robot.joint_positions(), box_flip.robot.home, atol=1e-6)
+    T_table, T_box = world.T_world_surface(), world.T_world_box()
+    # Lying on the table's top face (within the float32 of a SAPIEN pose).
+    top = (np.linalg.inv(T_table) @ T_box)[2, 3] - box_flip.task.box.size_m[2] / 2
+    assert top == pytest.approx(box_flip.task.surface.top_z_m, abs=1e-5)
+    T_root = world.T_world_root()
+    world.step(1000)  # 1 s
+    assert np.linalg.norm(world.T_world_box()[:3, 3] - T_box[:3, 3]) < 0.002
+    assert grasp_error(world.T_world_box(), T_box)[1] < math.radians(0.5)
+    assert np.linalg.norm(world.T_world_root()[:3, 3] - T_root[:3, 3]) < 0.005
+    assert world.root_tilt_rad() < math.radians(0.5)
+    world.close()
+
+
+def test_head_camera_sees_the_table_and_box_tags(box_flip: Scenario, talos: RobotModel) -> None:
+    world = _world(box_flip, talos, render=True, image_size=(480, 360))
+    world.step()
+    image = world.render_true()
+    world.close()
+    assert image.shape == (360, 480, 3)
+    detector = cv2.aruco.ArucoDetector(tag_dictionary(), cv2.aruco.DetectorParameters())
+    _, ids, _ = detector.detectMarkers(cv2.cvtColor(image, cv2.COLOR_RGB2GRAY))
+    found = set() if ids is None else {int(i) for i in ids.ravel()}
+    assert {30, 31} <= found, f"table tags missing; found {sorted(found)}"
+    assert {20, 22} <= found, f"box tags missing; found {sorted(found)}"
+
+
+def test_table_pose_fault_is_bounded_and_seeded(box_flip: Scenario, talos: RobotModel) -> None:
+    fault = box_flip.faults.surface_pose
+    offsets = [sample_box_flip_faults(box_flip, seed).surface_offset for seed in range(100)]
+    assert all(math.hypot(dx, dy) <= fault.translation_m for dx, dy, _ in offsets)
+    assert all(abs(dyaw) <= math.radians(fault.yaw_deg) for _, _, dyaw in offsets)
+    assert max(math.hypot(dx, dy) for dx, dy, _ in offsets) > 0.9 * fault.translation_m
+    assert sample_box_flip_faults(box_flip, 7) == sample_box_flip_faults(box_flip, 7)
+    nominal = box_flip.task.surface.pose.matrix()
+    poses = [_world(box_flip, talos, seed).T_world_surface() for seed in (3, 4)]
+    for T, seed in zip(poses, (3, 4), strict=True):
+        dx, dy, dyaw = sample_box_flip_faults(box_flip, seed).surface_offset
+        np.testing.assert_allclose(T[:3, 3] - nominal[:3, 3], (dx, dy, 0.0), atol=1e-6)
+        assert math.atan2(T[1, 0], T[0, 0]) == pytest.approx(dyaw, abs=1e-6)
+    assert np.linalg.norm(poses[0][:3, 3] - poses[1][:3, 3]) > 1e-3
+    clean = dataclasses.replace(box_flip, faults=Faults())
+    np.testing.assert_allclose(_world(clean, talos).T_world_surface(), nominal, atol=1e-6)
+
+
+def _put_handle_at_gripper(world: BoxFlipWorld, T_grasp_handle: np.ndarray) -> None:
+    T_box_handle = world.task.box.handle("left").pose.matrix()
+    world.set_box_pose(world.T_world_grasp(GRIPPER) @ T_grasp_handle @ np.linalg.inv(T_box_handle))
+
+
+def test_grasp_closes_only_within_tolerance(box_flip: Scenario, talos: RobotModel) -> None:
+    world = _world(box_flip, talos)
+    clearance = box_flip.task.box.handle("left").clearance_m
+    too_far = np.eye(4)
+    too_far[:3, 3] = (0.0, 1.2 * clearance, 0.0)
+    too_turned = _turn(2, 1.2 * GRASP_ANGLE_TOLERANCE_RAD)
+    for T_grasp_handle in (too_far, too_turned):
+        _put_handle_at_gripper(world, T_grasp_handle)
+        assert not world.close_gripper(GRIPPER, "left")
+        assert world.held is None
+    inside = _turn(0, 0.8 * GRASP_ANGLE_TOLERANCE_RAD)
+    inside[:3, 3] = (0.8 * clearance, 0.0, 0.0)
+    _put_handle_at_gripper(world, inside)
+    assert world.close_gripper(GRIPPER, "left")
+    world.close()
+
+
+def test_held_box_follows_the_gripper_with_the_slip(box_flip: Scenario, talos: RobotModel) -> None:
+    world = _world(box_flip, talos, seed=5)
+    T_slip = np.array(world.box_faults.T_slip)
+    slip_m, slip_rad = grasp_error(T_slip, np.eye(4))
+    assert 0.0 < slip_m <= box_flip.faults.object_slip.translation_m
+    assert 0.0 < slip_rad <= math.radians(box_flip.faults.object_slip.rotation_deg) + 1e-9
+    _put_handle_at_gripper(world, np.eye(4))
+    assert world.close_gripper(GRIPPER, "left")
+    T_box_handle = box_flip.task.box.handle("left").pose.matrix()
+
+    def held_handle() -> np.ndarray:  # the handle in the grasp frame
+        return np.linalg.inv(world.T_world_grasp(GRIPPER)) @ world.T_world_box() @ T_box_handle
+
+    assert grasp_error(held_handle(), T_slip) == pytest.approx((0.0, 0.0), abs=1e-5)
+    T_start = world.T_world_grasp(GRIPPER)
+    command = np.zeros(len(world.robot.joint_names))
+    command[world.robot.joint_names.index("arm_left_1_joint")] = -0.5  # arm forward
+    command[world.robot.joint_names.index("arm_left_4_joint")] = -0.8  # elbow bends
+    world.command(command)
+    world.step(400)
+    world.command(np.zeros_like(command))
+    world.step(100)
+    assert grasp_error(world.T_world_grasp(GRIPPER), T_start)[0] > 0.1  # the gripper moved
+    drift_m, drift_rad = grasp_error(held_handle(), T_slip)
+    assert drift_m < 0.001 and drift_rad < math.radians(0.5)
+    assert world.root_tilt_rad() < math.radians(2.0)
+    world.open_gripper()
+    assert world.held is None
+    z_held = world.T_world_box()[2, 3]
+    world.step(200)
+    assert z_held - world.T_world_box()[2, 3] > 0.03  # released: it drops (onto the table)
+    world.close()
