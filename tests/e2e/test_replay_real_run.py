@@ -8,6 +8,7 @@ same payloads on every key.
 
 from __future__ import annotations
 
+import secrets
 from pathlib import Path
 
 import pytest
@@ -19,7 +20,8 @@ from components.runtime.replay_determinism import compare_recordings
 from components.runtime.replay_report import format_report
 from components.scenario import load_scenario
 from orchestrator.graph import DEFAULT_GRAPH, load_graph
-from orchestrator.launch import LaunchOptions, launch
+from orchestrator.launch import LaunchOptions, launch, process_configs
+from orchestrator.launcher import Launcher, RunPlan
 from tests.e2e.test_deburring_run import REDUCED  # one hole, the camera's 640x480
 
 pytestmark = [pytest.mark.e2e, pytest.mark.sim]
@@ -105,3 +107,32 @@ def test_a_second_launch_with_the_same_seed_is_identical_on_every_key(
     for key in ("sim/joint_state", "sim/image", "sim/faults", "vision/object_poses",
                 "planner/plan", "controller/command", "fsm/state"):  # fmt: skip
         assert result.compared.get(key, 0) > 0, (key, result.describe())
+
+
+# What the run seed acts on (DESIGN §4.3: randomness from (run seed, component name)): the
+# simulator's sampled faults (localisation, drill offset, encoder offsets, image noise) and the
+# FSM's plan request (the planner seed). Each must differ from the first message on.
+SEEDED_FROM_THE_START = ("sim/faults", "sim/joint_state", "fsm/plan_request")
+
+
+def short_run(out: Path, seed: int, seconds: float) -> Path:
+    """The launch graph as real processes for `seconds` of simulated time (they stop there)."""
+    graph = load_graph(DEFAULT_GRAPH)
+    opts = LaunchOptions(scenario=SCENARIO, seed=seed, out=out, sets=REDUCED)
+    plan = RunPlan(graph=graph, run_id=f"t{secrets.token_hex(4)}", out_dir=out, seed=seed,
+                   config_overrides=process_configs(graph, opts),
+                   metadata={"scenario": SCENARIO.read_text(), "scenario_path": str(SCENARIO)},
+                   until_ns=int(seconds * 1e9))  # fmt: skip
+    with Launcher(plan) as launcher:
+        codes = launcher.wait_exit(["sim", "controller", "fsm"], timeout_s=300)
+    assert codes == {"sim": 0, "controller": 0, "fsm": 0}, codes
+    return out / "run.mcap"
+
+
+def test_another_seed_differs_where_the_seed_acts(recording: Path, tmp_path: Path) -> None:
+    other = short_run(tmp_path, SEED + 1, seconds=2.0)
+    result = compare_recordings(recording, other, horizon_ns=1_500_000_000)
+    first = {d.key: d for d in result.differences}
+    for key in SEEDED_FROM_THE_START:
+        assert key in first and first[key].index == 0, (key, result.describe())
+    assert "sim/image" in first, result.describe()  # image noise (and the robot's view)
