@@ -1,7 +1,9 @@
 """The paper's claim, measured: closed loop (visual servoing) vs --open-loop, N seeds each.
 
 Runs `python -m orchestrator launch scenarios/deburring.toml` in-process for every seed in both
-modes and prints success rates side by side, mean and worst lateral error, real-time factor.
+modes (or one: `--mode closed|open`) and prints a line per run as it ends, then success rates,
+mean and worst lateral error and the real-time factor per mode. Runs are deterministic (lockstep),
+so success and errors do not depend on the machine's load; the real-time factor does.
 """
 
 from __future__ import annotations
@@ -21,7 +23,14 @@ def run_many(scenario: Path, seeds: range, open_loop: bool, sets: list[str]) -> 
         with tempfile.TemporaryDirectory() as tmp:
             launch(LaunchOptions(scenario=scenario, seed=seed, open_loop=open_loop,
                                  out=Path(tmp), sets=sets, wall_timeout_s=1800))  # fmt: skip
-            results.append(json.loads((Path(tmp) / "summary.json").read_text()))
+            summary = json.loads((Path(tmp) / "summary.json").read_text())
+        results.append(summary)
+        holes = " ".join(
+            f"{h['name']}:{'ok' if h['success'] else 'FAIL'}/{h['lateral_error_m'] * 1e3:.2f}mm"
+            for h in summary["holes"]
+        )
+        mode = "open" if open_loop else "closed"
+        print(f"seed {seed} {mode}: {holes} rtf {summary['real_time_factor']:.2f}", flush=True)
     return results
 
 
@@ -42,13 +51,17 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--scenario", type=Path, default=Path("scenarios/deburring.toml"))
     p.add_argument("--seeds", type=int, default=10)
+    p.add_argument("--first-seed", type=int, default=0)
+    p.add_argument("--mode", choices=("both", "closed", "open"), default="both")
     p.add_argument("--set", dest="sets", action="append", default=[])
     args = p.parse_args()
-    seeds = range(args.seeds)
-    closed = run_many(args.scenario, seeds, False, args.sets)
-    opened = run_many(args.scenario, seeds, True, args.sets)
-    print(describe("closed loop", closed))
-    print(describe("open loop", opened))
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    if args.mode in ("both", "closed"):
+        closed = run_many(args.scenario, seeds, False, args.sets)
+        print(describe("closed loop", closed), flush=True)
+    if args.mode in ("both", "open"):
+        opened = run_many(args.scenario, seeds, True, args.sets)
+        print(describe("open loop", opened), flush=True)
 
 
 if __name__ == "__main__":
