@@ -6,7 +6,14 @@ the payload's ``type`` field. `encode` is canonical, `decode` validates and rais
 """
 
 from bus_schemas.codec import SchemaError, decode, encode, schema_tag
-from bus_schemas.control import GripperCommand, JointCommand, JointState, TaskError, TaskErrors
+from bus_schemas.control import (
+    GripperCommand,
+    JointCommand,
+    JointState,
+    RootEstimate,
+    TaskError,
+    TaskErrors,
+)
 from bus_schemas.execution import FsmState, SegmentActivation
 from bus_schemas.geometry import NamedPose, Pose, Pose2D
 from bus_schemas.header import Header, MsgRef
@@ -15,7 +22,7 @@ from bus_schemas.ndarray import NDArray, from_numpy
 from bus_schemas.planning import Plan, PlanFailed, PlanPart, PlanRequest, Trajectory
 from bus_schemas.runtime import ComponentStats, Event, Fault, KeyCounters, StepTrace
 from bus_schemas.schema_export import json_schema
-from bus_schemas.sim import Contact, GroundTruth, SampledFaults
+from bus_schemas.sim import Contact, GroundTruth, HumanoidTruth, SampledFaults
 from bus_schemas.topics import DEFAULT_PREFIX, TOPICS, UnknownTopic, key_of, topic_of, types_of
 from bus_schemas.vision import (
     CameraImage,
@@ -41,6 +48,7 @@ __all__ = [
     "GripperCommand",
     "GroundTruth",
     "Header",
+    "HumanoidTruth",
     "JointCommand",
     "JointState",
     "KeyCounters",
@@ -56,6 +64,7 @@ __all__ = [
     "PlanRequest",
     "Pose",
     "Pose2D",
+    "RootEstimate",
     "SampledFaults",
     "SchemaError",
     "SegmentActivation",

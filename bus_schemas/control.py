@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from bus_schemas.geometry import Pose2D
+from bus_schemas.geometry import Pose, Pose2D
 from bus_schemas.header import Header
 from bus_schemas.record import Record
 
@@ -26,6 +26,27 @@ class JointState(Record, tag="control.JointState/1"):
     base_odometry: Pose2D | None = None
     base_linear_m_s: float = 0.0
     base_angular_rad_s: float = 0.0
+
+
+class RootEstimate(Record, tag="control.RootEstimate/1"):
+    """Where a free-floating robot (a humanoid) believes its root is, one per control tick.
+
+    What a real humanoid's state estimator reports (IMU and leg odometry): the full 6-D pose of
+    the root frame, with its localisation error. A planar `Pose2D` cannot carry it: the root's
+    height, roll and pitch matter to a balance controller. Published next to `JointState`.
+
+    Attributes:
+        frame: The root link, e.g. ``base_link``; `pose` is ``T_world_<frame>``.
+        pose: The estimated root pose in the world.
+        linear_velocity_m_s: Velocity of the root frame's origin, world axes (of the estimate).
+        angular_velocity_rad_s: Angular velocity of the root, world axes (of the estimate).
+    """
+
+    header: Header
+    frame: str
+    pose: Pose
+    linear_velocity_m_s: tuple[float, float, float]
+    angular_velocity_rad_s: tuple[float, float, float]
 
 
 class JointCommand(Record, tag="control.JointCommand/1"):

@@ -6,11 +6,11 @@ from typing import Final
 
 import msgspec
 
-from bus_schemas.control import GripperCommand, JointCommand, JointState, TaskErrors
+from bus_schemas.control import GripperCommand, JointCommand, JointState, RootEstimate, TaskErrors
 from bus_schemas.execution import FsmState, SegmentActivation
 from bus_schemas.planning import Plan, PlanFailed, PlanRequest
 from bus_schemas.runtime import ComponentStats, Event, Fault, StepTrace
-from bus_schemas.sim import GroundTruth, SampledFaults
+from bus_schemas.sim import GroundTruth, HumanoidTruth, SampledFaults
 from bus_schemas.vision import CameraImage, ObjectPoses, TagDetections
 
 Message = (
@@ -32,6 +32,8 @@ Message = (
     | Fault
     | Event
     | ComponentStats
+    | RootEstimate
+    | HumanoidTruth
 )
 
 ALL_TYPES: Final[tuple[type[msgspec.Struct], ...]] = Message.__args__  # type: ignore[attr-defined]

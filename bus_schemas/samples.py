@@ -7,7 +7,14 @@ from typing import Final
 
 import numpy as np
 
-from bus_schemas.control import GripperCommand, JointCommand, JointState, TaskError, TaskErrors
+from bus_schemas.control import (
+    GripperCommand,
+    JointCommand,
+    JointState,
+    RootEstimate,
+    TaskError,
+    TaskErrors,
+)
 from bus_schemas.execution import FsmState, SegmentActivation
 from bus_schemas.geometry import NamedPose, Pose, Pose2D
 from bus_schemas.header import Header, MsgRef
@@ -15,7 +22,7 @@ from bus_schemas.messages import Message, tag_of
 from bus_schemas.ndarray import from_numpy
 from bus_schemas.planning import Plan, PlanFailed, PlanPart, PlanRequest, Trajectory
 from bus_schemas.runtime import ComponentStats, Event, Fault, KeyCounters, StepTrace
-from bus_schemas.sim import Contact, GroundTruth, SampledFaults
+from bus_schemas.sim import Contact, GroundTruth, HumanoidTruth, SampledFaults
 from bus_schemas.vision import (
     CameraImage,
     CameraIntrinsics,
@@ -152,6 +159,23 @@ SAMPLES: Final[dict[str, Callable[[], Message]]] = {
             tool_offset=_POSE,
             encoder_offsets_rad=(0.001, -0.002),
             details={"image_noise_std": 2.0},
+        ),
+        lambda: RootEstimate(
+            header=_H,
+            frame="base_link",
+            pose=_POSE,
+            linear_velocity_m_s=(0.01, 0.0, -0.002),
+            angular_velocity_rad_s=(0.0, 0.003, 0.0),
+        ),
+        lambda: HumanoidTruth(
+            header=_H,
+            root_pose=_POSE,
+            tilt_rad=0.002,
+            com_m=(0.01, 0.0, 0.87),
+            held_by="gripper_left_base_link",
+            held_object="box",
+            held_handle="left",
+            T_gripper_object=_POSE,
         ),
         lambda: StepTrace(
             header=_H,

@@ -43,3 +43,27 @@ class SampledFaults(Record, tag="sim.SampledFaults/1"):
     tool_offset: Pose
     encoder_offsets_rad: tuple[float, ...]
     details: dict[str, float] = msgspec.field(default_factory=dict)
+
+
+class HumanoidTruth(Record, tag="sim.HumanoidTruth/1"):
+    """The true balance and grasp state of a humanoid at one tick (with `GroundTruth`).
+
+    Attributes:
+        root_pose: True pose of the root frame in the world.
+        tilt_rad: Angle between the root's z axis and the vertical.
+        com_m: True centre of mass of the robot (PhysX's link masses), world frame.
+        held_by: The gripper link holding the object ("" when nothing is held).
+        held_object: Name of the held object ("" when nothing is held).
+        held_handle: The handle it was grasped by.
+        T_gripper_object: Pose of the held object in the holding link's frame (the grasp
+            offset, slip included); None when nothing is held.
+    """
+
+    header: Header
+    root_pose: Pose
+    tilt_rad: float
+    com_m: tuple[float, float, float]
+    held_by: str = ""
+    held_object: str = ""
+    held_handle: str = ""
+    T_gripper_object: Pose | None = None

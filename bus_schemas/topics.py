@@ -11,11 +11,11 @@ from typing import Final
 
 import msgspec
 
-from bus_schemas.control import GripperCommand, JointCommand, JointState, TaskErrors
+from bus_schemas.control import GripperCommand, JointCommand, JointState, RootEstimate, TaskErrors
 from bus_schemas.execution import FsmState, SegmentActivation
 from bus_schemas.planning import Plan, PlanFailed, PlanRequest
 from bus_schemas.runtime import ComponentStats, Event, Fault, StepTrace
-from bus_schemas.sim import GroundTruth, SampledFaults
+from bus_schemas.sim import GroundTruth, HumanoidTruth, SampledFaults
 from bus_schemas.vision import CameraImage, ObjectPoses, TagDetections
 
 DEFAULT_PREFIX: Final = "mm"
@@ -25,6 +25,8 @@ TOPICS: Final[dict[str, tuple[type[msgspec.Struct], ...]]] = {
     "sim/image": (CameraImage,),
     "sim/ground_truth": (GroundTruth,),
     "sim/faults": (SampledFaults,),
+    "sim/root_estimate": (RootEstimate,),  # free-floating robots only
+    "sim/humanoid_truth": (HumanoidTruth,),  # humanoids only
     "controller/command": (JointCommand,),
     "controller/gripper": (GripperCommand,),
     "controller/task_errors": (TaskErrors,),

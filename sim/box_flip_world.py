@@ -8,6 +8,10 @@ scenario's mass. A grasp is the rigid attachment of `sim/attachment.py`, made on
 gripper's grasp frame is within the handle's tolerance; the `object_slip` offset is applied by
 moving the box in the gripper at that moment.
 
+The robot's sensors: encoders with their offsets, and a root estimate (what a humanoid's
+state estimator reports) = the true root pose seen from a world frame that is off by the
+sampled `base_localisation` offset (x, y, yaw about the start position), like Tiago's odometry.
+
 Not simulated yet: the slip's slow drift while held (`drift_direction` is sampled).
 """
 
@@ -22,6 +26,7 @@ from typing import Final
 
 import numpy as np
 import numpy.typing as npt
+import pinocchio as pin
 import sapien
 
 from components.robot_model import RobotModel, build_robot_model
@@ -30,12 +35,13 @@ from components.scenario.objects import Handle, MovableObject, Surface
 from components.scenario.task import BoxFlipTask
 from sim import faults as fault_lib
 from sim import groups
-from sim.attachment import Attachment, attach, detach, within_grasp_tolerance
+from sim.attachment import Attachment, attach, detach, grasp_error, within_grasp_tolerance
 from sim.base import PlanarPose
 from sim.camera import capture_rgb, set_camera_shader
 from sim.errors import SimError
+from sim.ground_truth import ToolContact, strongest_contacts, tool_contacts
 from sim.humanoid import StandingScene, build_standing_scene, standing_root_pose, tilt_angle
-from sim.poses import from_sapien, to_sapien
+from sim.poses import from_sapien, planar_matrix, to_sapien
 from sim.scene import add_tag_visuals
 
 # A closing gripper centres a slightly turned handle between its fingers up to about this
@@ -146,10 +152,18 @@ class BoxFlipWorld:
             self.scene, self.task.box, self.T_world_surface_true @ T_surface_box, self._assets
         )
         self._box_body = self.box.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
+        self._com_data = self.robot_model.model.createData()
         self.held: Attachment | None = None
         self.held_by: str | None = None
+        self.held_handle: str | None = None
         self.time_ns = 0
-        self.reset_robot(scenario.robot.home, PlanarPose(*scenario.robot.base_start.as_tuple()))
+        start = PlanarPose(*scenario.robot.base_start.as_tuple())
+        T_start = planar_matrix(start.x_m, start.y_m, 0.0)
+        # The estimator's world is off by the localisation fault, turned about the start.
+        self.T_estimate_world = surface_pose_with_offset(
+            T_start, self.faults.base_offset
+        ) @ np.linalg.inv(T_start)
+        self.reset_robot(scenario.robot.home, start)
 
     def close(self) -> None:
         """Release the scene and delete the generated assets."""
@@ -170,6 +184,23 @@ class BoxFlipWorld:
         """Advance `n` physics steps."""
         self._standing.step(n)
         self.time_ns += n * self.scenario.timing.physics_dt_ns
+
+    def step_tick(self, collect_contacts: bool = False) -> tuple[ToolContact, ...]:
+        """Advance one control tick (`timing.steps_per_tick` physics steps).
+
+        Args:
+            collect_contacts: Read the box's contacts after the tick's last physics step.
+
+        Returns:
+            With `collect_contacts`, the box's contact with each body it touches at the end of
+            the tick; otherwise (). Unlike the drill's, they are not read at every step: the
+            standing robot's sole contacts make PhysX's list long (~0.2 ms per read), and a
+            box resting or held has no short impacts to catch.
+        """
+        self.step(self.scenario.timing.steps_per_tick)
+        if not collect_contacts:
+            return ()
+        return strongest_contacts([tool_contacts(self.scene, self.task.box.name, self.dt_s)])
 
     # ---- the gripper ------------------------------------------------------------------
     def close_gripper(
@@ -208,13 +239,27 @@ class BoxFlipWorld:
         )
         self.set_box_pose(T_world_grasp @ T_grasp_handle @ np.linalg.inv(T_box_handle))
         self.held, self.held_by = attach(self.box, self.robot.links[link]), link
+        self.held_handle = handle
         return True
+
+    def nearest_handle(
+        self, link: str, T_link_grasp: npt.ArrayLike | None = None
+    ) -> tuple[str, float, float]:
+        """The box handle nearest (by position) to a grasp frame: (name, distance m, angle rad)."""
+        T_world_grasp = self.T_world_grasp(link, T_link_grasp)
+        T_world_box = self.T_world_box()
+        errors = [
+            (*grasp_error(T_world_grasp, T_world_box @ h.pose.matrix()), h.name)
+            for h in self.task.box.handles
+        ]
+        distance, angle, name = min(errors, key=lambda e: e[0])
+        return name, distance, angle
 
     def open_gripper(self) -> None:
         """Release the box (nothing if it is not held)."""
         if self.held is not None:
             detach(self.held)
-            self.held, self.held_by = None, None
+            self.held, self.held_by, self.held_handle = None, None, None
 
     def T_world_grasp(
         self, link: str, T_link_grasp: npt.ArrayLike | None = None
@@ -233,6 +278,43 @@ class BoxFlipWorld:
     def encoder_positions(self) -> npt.NDArray[np.float64]:
         """Joint encoder readings: true positions + offsets (spec order, rad)."""
         return self.robot.joint_positions() + np.array(self.faults.encoder_offsets)
+
+    def joint_velocities(self) -> npt.NDArray[np.float64]:
+        """Joint velocities (spec order, rad/s)."""
+        return self.robot.joint_velocities()
+
+    def T_world_root_estimate(self) -> npt.NDArray[np.float64]:
+        """The root pose the robot believes: the true one with the localisation fault, 4x4."""
+        return self.T_estimate_world @ self.T_world_root()
+
+    def root_velocity_estimate(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """(linear m/s of the root frame's origin, angular rad/s), world axes of the estimate."""
+        v, w = self.root_velocity()
+        R = self.T_estimate_world[:3, :3]
+        return R @ v, R @ w
+
+    def odometry(self) -> PlanarPose:
+        """The estimated root pose projected on the floor (x, y, heading)."""
+        T = self.T_world_root_estimate()
+        return PlanarPose(float(T[0, 3]), float(T[1, 3]), math.atan2(T[1, 0], T[0, 0]))
+
+    def base_velocity(self) -> tuple[float, float]:
+        """The estimated root's (forward m/s along its heading, yaw rate rad/s)."""
+        v, w = self.root_velocity_estimate()
+        yaw = self.odometry().yaw_rad
+        return float(math.cos(yaw) * v[0] + math.sin(yaw) * v[1]), float(w[2])
+
+    def reported_intrinsics(self) -> tuple[float, float, float, float]:
+        """(fx, fy, cx, cy) the camera reports, OpenCV convention, pixels."""
+        return self.faults.reported_intrinsics
+
+    def frame_index(self) -> int:
+        """Index of the camera frame at the current time (frames at multiples of the period)."""
+        return self.time_ns // self.scenario.camera.period_ns
+
+    def camera_due(self) -> bool:
+        """Whether a camera frame is taken at the current time."""
+        return self.time_ns % self.scenario.camera.period_ns == 0
 
     def render_true(self) -> npt.NDArray[np.uint8]:
         """The head camera image without image faults, (h, w, 3) uint8 RGB."""
@@ -259,6 +341,35 @@ class BoxFlipWorld:
     def T_world_root(self) -> npt.NDArray[np.float64]:
         """True pose of the robot's root (free-flyer frame), 4x4."""
         return self.robot.root_pose()
+
+    @property
+    def root_link(self) -> str:
+        """Name of the root link (the free-flyer's frame)."""
+        return self.robot.articulation.get_root().name
+
+    def root_velocity(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """True (linear m/s of the root frame's origin, angular rad/s), world axes, (3,) each."""
+        root = self.robot.articulation.get_root()
+        w = np.asarray(root.angular_velocity, dtype=np.float64)
+        v_com = np.asarray(root.linear_velocity, dtype=np.float64)  # PhysX: at the body's COM
+        T = self.T_world_root()
+        r_com = T[:3, :3] @ from_sapien(root.cmass_local_pose)[:3, 3]  # origin -> COM, world
+        return v_com - np.cross(w, r_com), w
+
+    def com_world(self) -> npt.NDArray[np.float64]:
+        """True centre of mass of the robot, world frame, (3,).
+
+        The model's (same URDF, same masses as PhysX's links) at the true root pose and joint
+        positions, equal to PhysX's within 1e-7 m: ~30 µs where summing the links takes ~1 ms.
+        """
+        root = self.robot.articulation.get_root_pose()
+        w, x, y, z = (float(c) for c in root.q)  # SAPIEN: (w, x, y, z)
+        q = self.robot_model.compose_q(
+            [*map(float, root.p), x, y, z, w], self.robot.joint_positions()
+        )
+        return np.array(
+            pin.centerOfMass(self.robot_model.model, self._com_data, q), dtype=np.float64
+        )
 
     def root_tilt_rad(self) -> float:
         """Angle between the root's z axis and the vertical, in radians."""

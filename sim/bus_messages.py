@@ -1,5 +1,8 @@
 """The simulator's bus messages, read from a `World`: joint state, ground truth, faults, images.
 
+`joint_state`, `camera_image` and the camera part of the faults read only what a
+`BoxFlipWorld` has too, so the box flip reuses them (`sim/box_flip_messages.py`).
+
 Every float is a Python float (so equal values encode to equal bytes); headers are stamped
 with the tick's simulation time and completed by the runtime.
 """
@@ -23,6 +26,7 @@ from bus_schemas import (
 )
 from components.runtime.contract import stamp
 from sim.base import PlanarPose
+from sim.box_flip_world import BoxFlipWorld
 from sim.ground_truth import ToolContact
 from sim.world import World
 
@@ -38,7 +42,7 @@ def _pose2d(pose: PlanarPose) -> Pose2D:
     return Pose2D(x_m=float(pose.x_m), y_m=float(pose.y_m), yaw_rad=float(pose.yaw_rad))
 
 
-def joint_state(world: World, now_ns: int) -> JointState:
+def joint_state(world: World | BoxFlipWorld, now_ns: int) -> JointState:
     """What the robot measures: encoders (with offsets), velocities, odometry (with its error)."""
     v, w = world.base_velocity()
     return JointState(
@@ -96,12 +100,12 @@ def ground_truth(world: World, contacts: tuple[ToolContact, ...], now_ns: int) -
     )
 
 
-def sampled_faults(world: World, now_ns: int) -> SampledFaults:
-    """The faults drawn for the run (base, tool, encoders; camera and image in `details`)."""
+def camera_fault_details(world: World | BoxFlipWorld) -> dict[str, float]:
+    """The camera and image faults of the run: reported and true intrinsics, noise, drops."""
     f, s = world.faults, world.scenario.faults
     fx, fy, cx, cy = f.reported_intrinsics
     tfx, tfy, tcx, tcy = world.scenario.camera.intrinsics()
-    details = {
+    return {
         "camera_reported_fx_px": fx,
         "camera_reported_fy_px": fy,
         "camera_reported_cx_px": cx,
@@ -114,8 +118,13 @@ def sampled_faults(world: World, now_ns: int) -> SampledFaults:
         "dropped_frame_probability": (
             s.dropped_frames.probability if s.dropped_frames.enabled else 0.0
         ),
-        "tag_occlusions": float(len(s.tag_occlusions)),
     }
+
+
+def sampled_faults(world: World, now_ns: int) -> SampledFaults:
+    """The faults drawn for the run (base, tool, encoders; camera and image in `details`)."""
+    f, s = world.faults, world.scenario.faults
+    details = {**camera_fault_details(world), "tag_occlusions": float(len(s.tag_occlusions))}
     return SampledFaults(
         header=stamp(now_ns),
         base_offset=Pose2D(
@@ -129,7 +138,9 @@ def sampled_faults(world: World, now_ns: int) -> SampledFaults:
     )
 
 
-def camera_image(world: World, pixels: npt.NDArray[np.uint8] | None, now_ns: int) -> CameraImage:
+def camera_image(
+    world: World | BoxFlipWorld, pixels: npt.NDArray[np.uint8] | None, now_ns: int
+) -> CameraImage:
     """A head-camera frame with the REPORTED intrinsics; `pixels` None: an explicit drop."""
     c = world.scenario.camera
     fx, fy, cx, cy = world.reported_intrinsics()

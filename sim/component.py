@@ -1,4 +1,11 @@
-"""The simulator as a bus component: the SAPIEN `World` of a scenario, ticking at the control rate.
+"""The simulator as a bus component: the SAPIEN world of a scenario, ticking at the control rate.
+
+One component for both tasks, on the same topics: a deburring scenario runs Tiago's `World`,
+a box flip runs `BoxFlipWorld` (Talos standing at the table). The box flip adds what a
+free-floating robot has and Tiago has not: `sim/root_estimate` (the root pose its estimator
+reports, with the localisation fault) and `sim/humanoid_truth` (tilt, centre of mass, grasp);
+its `controller/gripper` commands grasp and release the box (`sim/box_flip_gripper.py`).
+Talos' root is not commanded: a command's base velocities are clipped to zero.
 
 Tick k (at ``k * control_period``): the inbox holds command(k-1) (barrier input, lag one
 tick); the world integrates it over one tick (``steps_per_tick`` physics steps), then the
@@ -24,21 +31,29 @@ from bus_schemas import (
     Event,
     GripperCommand,
     GroundTruth,
+    HumanoidTruth,
     JointCommand,
     JointState,
     Message,
+    RootEstimate,
     SampledFaults,
 )
 from components.robot_model import build_robot_model
 from components.runtime.contract import ComponentError, ComponentSpec, InputSpec, stamp
 from components.scenario import Scenario
 from components.scenario.for_component import scenario_for
-from sim import bus_messages
+from components.scenario.task import BoxFlipTask
+from sim import box_flip_messages, bus_messages
+from sim.base import DiffDriveLimits
+from sim.box_flip_gripper import apply_gripper
+from sim.box_flip_world import BoxFlipWorld
 from sim.command_intake import CommandCheck, check_command
 from sim.errors import SimError
 from sim.ground_truth import ToolContact
 from sim.viewer import SceneViewer
 from sim.world import World
+
+NO_BASE = DiffDriveLimits(v_m_s=0.0, w_rad_s=0.0)  # a humanoid's root moves by its legs only
 
 
 @dataclass(frozen=True)
@@ -86,7 +101,7 @@ class SimState:
 
 
 def _load(config: SimConfig) -> Scenario:
-    scenario = scenario_for("sim", config.scenario)
+    scenario = scenario_for("sim", config.scenario, tasks=("deburring", "box_flip"))
     if config.publish_ground_truth_every < 1:
         raise ComponentError("sim: publish_ground_truth_every must be >= 1")
     camera = scenario.camera
@@ -122,6 +137,10 @@ class SimComponent:
         }
         if config.render:
             outputs["sim/image"] = (CameraImage,)
+        self.box_flip = isinstance(self.scenario.task, BoxFlipTask)
+        if self.box_flip:
+            outputs["sim/root_estimate"] = (RootEstimate,)
+            outputs["sim/humanoid_truth"] = (HumanoidTruth,)
         self.spec = ComponentSpec(
             name="sim",
             inputs={
@@ -131,7 +150,7 @@ class SimComponent:
             outputs=outputs,
             period_ns=self.period_ns,
         )
-        self.world: World | None = None
+        self.world: World | BoxFlipWorld | None = None
         self._viewer: SceneViewer | None = None
         self._world_tick = 0
         atexit.register(self.close)  # the live runner has no stop hook: delete the assets
@@ -139,7 +158,8 @@ class SimComponent:
     def initial_state(self, seed: int) -> SimState:
         """Build a fresh world for `seed` (closing any previous one) at tick 0."""
         self.close()
-        self.world = World(
+        make = BoxFlipWorld if self.box_flip else World
+        self.world = make(
             self.scenario,
             seed,
             render=self.config.render,
@@ -157,7 +177,7 @@ class SimComponent:
             self.world.close()
         self.world, self._viewer = None, None
 
-    def _check_order(self, state: SimState, now_ns: int) -> World:
+    def _check_order(self, state: SimState, now_ns: int) -> World | BoxFlipWorld:
         if self.world is None:
             raise SimError("sim: step before initial_state")
         if now_ns != state.tick * self.period_ns or state.tick != self._world_tick:
@@ -173,6 +193,8 @@ class SimComponent:
     ) -> tuple[SimState, list[Message]]:
         """Integrate command(k-1) over one tick (none at tick 0), publish state(k)."""
         world = self._check_order(state, now_ns)
+        if isinstance(world, BoxFlipWorld):
+            return self._step_box_flip(world, state, inbox, now_ns)
         commands = [m for m in inbox if isinstance(m, JointCommand)]
         outputs: list[Message] = [
             _gripper_event(m, now_ns) for m in inbox if isinstance(m, GripperCommand)
@@ -195,6 +217,47 @@ class SimComponent:
             outputs.append(bus_messages.ground_truth(world, contacts, now_ns))
         if state.tick == 0:
             outputs.append(bus_messages.sampled_faults(world, now_ns))
+        return self._finish(world, state, outputs, now_ns)
+
+    def _step_box_flip(
+        self, world: BoxFlipWorld, state: SimState, inbox: Sequence[Message], now_ns: int
+    ) -> tuple[SimState, list[Message]]:
+        """The box-flip tick: gripper commands act on the world at tick k-1 (before command(k-1)
+        is integrated, as the controller saw it), then as Tiago's."""
+        commands = [m for m in inbox if isinstance(m, JointCommand)]
+        outputs: list[Message] = [
+            apply_gripper(world, m, now_ns) for m in inbox if isinstance(m, GripperCommand)
+        ]
+        contacts: tuple[ToolContact, ...] = ()
+        if state.tick > 0:
+            check = check_command(
+                commands[-1] if commands else None,
+                tuple(world.robot.joint_names),
+                tuple(float(v) for v in world.robot.velocity_limit),
+                NO_BASE,
+            )
+            state, events = _account(state, check, now_ns)
+            outputs += events
+            world.command(check.velocities)
+            contacts = world.step_tick(collect_contacts=True)
+        self._world_tick += 1
+        outputs.append(bus_messages.joint_state(world, now_ns))
+        outputs.append(box_flip_messages.root_estimate(world, now_ns))
+        if state.tick % self.config.publish_ground_truth_every == 0:
+            outputs.append(box_flip_messages.ground_truth(world, contacts, now_ns))
+            outputs.append(box_flip_messages.humanoid_truth(world, now_ns))
+        if state.tick == 0:
+            outputs.append(box_flip_messages.sampled_faults(world, now_ns))
+        return self._finish(world, state, outputs, now_ns)
+
+    def _finish(
+        self,
+        world: World | BoxFlipWorld,
+        state: SimState,
+        outputs: list[Message],
+        now_ns: int,
+    ) -> tuple[SimState, list[Message]]:
+        """The camera frame when one is due, the viewer, the next tick."""
         if self.config.render and world.camera_due():
             pixels = world.capture()
             outputs.append(bus_messages.camera_image(world, pixels, now_ns))

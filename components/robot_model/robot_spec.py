@@ -99,17 +99,20 @@ TALOS_ARMS = tuple(
 
 
 def talos_spec(extra_frames: tuple[ExtraFrame, ...] = ()) -> RobotSpec:
-    """Talos (`talos_reduced`): free-floating root, 32 actuated joints in the URDF's order.
+    """Talos (`talos_reduced`): free-floating root, 32 actuated joints in the URDF's order,
+    with a grasp frame per gripper (``gripper_<side>_grasp``, `talos_grasp.py`).
 
     The fingers of `talos_reduced` are fixed joints already (their `<mimic>` tags are stripped
     by the sanitiser); the gripper joints are actuated but a grasp is a rigid attachment.
     """
+    from components.robot_model.talos_grasp import talos_grasp_frames  # needs ExtraFrame
+
     return RobotSpec(
         name="talos",
         urdf="talos_data/robots/talos_reduced.urdf",
         base="free_flyer",
         actuated_joints=(*TALOS_LEGS, *TALOS_TORSO, *TALOS_ARMS, *TALOS_HEAD),
-        extra_frames=extra_frames,
+        extra_frames=(*talos_grasp_frames(), *extra_frames),
         camera_frame="rgbd_rgb_optical_frame",
         srdf="talos_data/srdf/talos.srdf",
     )

@@ -1,0 +1,232 @@
+"""The box-flip planning problem: Talos with grasp frames, the graph, balance, checkers.
+
+Built once from a box-flip `Scenario` and read-only afterwards. The box is not a joint of
+the planning model (see `box_flip_collision`): while it lies on the table its pose is one of
+two placements (``start``, ``goal``), while held it is rigidly attached to the holding
+gripper's grasp frame, ``T_world_box = T_world_grasp(q) · T_handle_box``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from components.planner.box_flip_collision import box_flip_checkers
+from components.planner.collision import CollisionChecker, CollisionConfig
+from components.planner.constraint_graph import ConstraintGraph, build_constraint_graph
+from components.planner.constraints.balance import (
+    SoleContact,
+    quasi_static_balance_constraints,
+    sole_contacts,
+)
+from components.planner.constraints.constraint_set import Constraint
+from components.planner.errors import InvalidPlanningInput
+from components.planner.graph_spec import GraphSpec, Gripper, Handle, ObjectSpec
+from components.planner.projector import JointBounds, ProjectorConfig
+from components.robot_model import RobotModel, build_robot_model, reference_configuration
+from components.robot_model.robot_spec import talos_spec
+from components.robot_model.talos_grasp import TALOS_GRIPPERS, grasp_frame_name
+from components.scenario import Scenario
+from components.scenario.task import BoxFlipTask
+
+
+@dataclass(frozen=True)
+class BoxFlipConfig:
+    """Settings of the box-flip search (effort bounded by counts, never by time).
+
+    Attributes:
+        grasp_samples: Random seeds projected onto a grasp, per route and hand.
+        transfer_samples: Box paths (lift height, shift, turn direction) tried per route.
+        transit_vias: Via configurations tried when a straight free motion collides.
+        pregrasp_distance_m: Pre-grasp distance behind a handle, along its approach axis.
+        lift_height_m: Height of the pre-placement above its placement.
+        flip_height_m: Range of the box-centre heights above its start placement at which
+            the box turns over (it must clear the table: its half-diagonal is 17 cm).
+        flip_shift_m: Range of the box's shift along world x (negative: towards the robot)
+            while it turns.
+        path_step_m: Largest translation step of a guided box or gripper path.
+        path_step_rad: Largest rotation step of a guided box path.
+        transit_step_rad: Largest joint step of a free (projected straight) motion.
+        max_joint_jump_rad: Largest joint change between two consecutive path samples
+            (larger means the projection jumped to another branch: the path is rejected).
+        min_support_margin_m: Balance margin every configuration must keep.
+        look_at: Keep the box centre on the head camera's optical axis on approach, lift
+            and place edges.
+        velocity_scale: Fraction of the URDF velocity limits used.
+        root_speed: Root linear (m/s) and angular (rad/s) velocity limit.
+        path_speed: Largest speed along a path parameter (per second of path length).
+        path_accel: Largest acceleration along a path parameter.
+        collision: Security margins.
+        projector: Newton projector settings.
+    """
+
+    grasp_samples: int = 40
+    transfer_samples: int = 8
+    transit_vias: int = 8
+    pregrasp_distance_m: float = 0.08
+    lift_height_m: float = 0.04
+    flip_height_m: tuple[float, float] = (0.14, 0.24)
+    flip_shift_m: tuple[float, float] = (-0.12, 0.0)
+    path_step_m: float = 0.004
+    path_step_rad: float = 0.02
+    transit_step_rad: float = 0.01
+    max_joint_jump_rad: float = 0.08
+    min_support_margin_m: float = 0.03
+    look_at: bool = True
+    velocity_scale: float = 0.5
+    root_speed: tuple[float, float] = (0.3, 0.5)
+    path_speed: float = 0.6
+    path_accel: float = 0.6
+    collision: CollisionConfig = field(
+        default_factory=lambda: CollisionConfig(world_margin_m=0.01, self_margin_m=0.005)
+    )
+    projector: ProjectorConfig = field(
+        default_factory=lambda: ProjectorConfig(tolerance=1e-10, max_iterations=60)
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class BoxFlipProblem:
+    """Everything the box-flip search needs.
+
+    Attributes:
+        robot: Talos (its spec has the grippers' grasp frames).
+        model: Its pinocchio model (the one every constraint and checker uses).
+        graph: Constraint graph: grippers ``left``/``right``, handles ``box/<name>``.
+        gripper_frames: Gripper name -> grasp frame id.
+        T_box_handle: Handle name -> pose of the handle in the box frame (4x4).
+        placements: ``start`` / ``goal`` -> `T_world_box` (4x4) lying on the table.
+        T_world_surface: Table frame (4x4, nominal).
+        surface_top_m: Height of the table top in the world.
+        balance: Soles fixed at their start pose, CoM xy at the support centroid.
+        contacts: Sole rectangles (support margin).
+        camera_frame_id: Head camera optical frame.
+        q_start: (nq,) start: half_sitting with the scenario's home posture.
+        bounds: Joint position limits.
+        moving_v: Velocity indices the projections move: all but the fingers' gripper joints
+            and the hip yaws (which, left free, let the minimum-norm steps cross the thighs).
+        legs_v: Root and leg velocity indices (balance-only projections of free motions).
+        v_max: (nv,) velocity limits of the time parameterisation.
+        checkers: See `box_flip_collision.box_flip_checkers`.
+        config: Settings.
+    """
+
+    robot: RobotModel
+    model: pin.Model
+    graph: ConstraintGraph
+    gripper_frames: Mapping[str, int]
+    T_box_handle: Mapping[str, npt.NDArray[np.float64]]
+    placements: Mapping[str, npt.NDArray[np.float64]]
+    T_world_surface: npt.NDArray[np.float64]
+    surface_top_m: float
+    balance: tuple[Constraint, ...]
+    contacts: tuple[SoleContact, ...]
+    camera_frame_id: int
+    q_start: npt.NDArray[np.float64]
+    bounds: JointBounds
+    moving_v: npt.NDArray[np.int64]
+    legs_v: npt.NDArray[np.int64]
+    v_max: npt.NDArray[np.float64]
+    checkers: Mapping[str, CollisionChecker]
+    config: BoxFlipConfig
+
+    @property
+    def box_object(self) -> str:
+        return self.graph.spec.objects[0].name
+
+    def T_grasp_box(self, handle: str) -> npt.NDArray[np.float64]:
+        """Pose of the box in the grasp frame of a gripper holding `handle` (4x4)."""
+        return np.linalg.inv(self.T_box_handle[handle])
+
+
+def box_flip_graph_spec(task: BoxFlipTask, config: BoxFlipConfig) -> GraphSpec:
+    """Both grippers, one handle per box handle, the box movable on the table."""
+    box = task.box
+    return GraphSpec(
+        grippers=tuple(Gripper(side, grasp_frame_name(side)) for side in TALOS_GRIPPERS),
+        handles=tuple(
+            Handle(f"{box.name}/{h.name}", box.name, (0.0, 0.0, 1.0), config.pregrasp_distance_m)
+            for h in box.handles
+        ),
+        objects=(ObjectSpec(box.name, True, (task.surface.name,)),),
+        surfaces=(task.surface.name,),
+    )
+
+
+def _start_configuration(robot: RobotModel, scenario: Scenario) -> npt.NDArray[np.float64]:
+    q = reference_configuration(robot, "half_sitting")
+    q[list(robot.actuated_q_index)] = scenario.robot.home
+    base = scenario.robot.base_start
+    T = pin.XYZQUATToSE3(q[:7])
+    T = (
+        pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, base.yaw_rad), np.array([base.x_m, base.y_m, 0.0]))
+        * T
+    )
+    q[:7] = pin.SE3ToXYZQUAT(T)
+    return q
+
+
+def _velocity_indices(model: pin.Model, prefixes: tuple[str, ...]) -> list[int]:
+    return [
+        model.joints[j].idx_v
+        for j in range(2, model.njoints)
+        if model.names[j].startswith(prefixes)
+    ]
+
+
+def build_box_flip_problem(
+    scenario: Scenario, config: BoxFlipConfig = BoxFlipConfig()
+) -> BoxFlipProblem:
+    """The planning problem of a box-flip scenario.
+
+    Raises:
+        InvalidPlanningInput: If the scenario is not a box flip on Talos.
+    """
+    task = scenario.task
+    if not isinstance(task, BoxFlipTask) or scenario.robot.model != "talos":
+        raise InvalidPlanningInput("task.kind", "the box-flip planner plans box_flip on talos")
+    robot = build_robot_model(talos_spec())
+    model = robot.model
+    q_start = _start_configuration(robot, scenario)
+    contacts = sole_contacts(robot)
+    T_surface = task.surface.pose.matrix()
+    placements = {
+        "start": task.box.pose.matrix(),
+        "goal": T_surface @ task.goal_in_surface.matrix(),
+    }
+    T_box_handle = {f"{task.box.name}/{h.name}": h.pose.matrix() for h in task.box.handles}
+    holds = {
+        f"{g}:{h}": (g, np.linalg.inv(T), (g,))
+        for g in TALOS_GRIPPERS
+        for h, T in T_box_handle.items()
+    }
+    v_max = np.asarray(model.velocityLimit, dtype=np.float64) * config.velocity_scale
+    v_max[:3], v_max[3:6] = config.root_speed
+    legs = _velocity_indices(model, ("leg",))
+    fixed = set(_velocity_indices(model, ("gripper", "leg_left_1", "leg_right_1")))
+    return BoxFlipProblem(
+        robot=robot,
+        model=model,
+        graph=build_constraint_graph(box_flip_graph_spec(task, config)),
+        gripper_frames={side: robot.frame_id(grasp_frame_name(side)) for side in TALOS_GRIPPERS},
+        T_box_handle=T_box_handle,
+        placements=placements,
+        T_world_surface=T_surface,
+        surface_top_m=float(T_surface[2, 3] + task.surface.size_m[2] / 2),
+        balance=quasi_static_balance_constraints(robot, q_start, contacts),
+        contacts=contacts,
+        camera_frame_id=robot.frame_id(scenario.camera.frame),
+        q_start=q_start,
+        bounds=JointBounds.from_model(model),
+        moving_v=np.array([i for i in range(model.nv) if i not in fixed], dtype=np.int64),
+        legs_v=np.array([*range(6), *legs], dtype=np.int64),
+        v_max=v_max,
+        checkers=box_flip_checkers(
+            robot, model, task.box, task.surface, placements, holds, config.collision
+        ),
+        config=config,
+    )
