@@ -22,7 +22,7 @@ from components.controller.errors import (
     UnknownEdgeKind,
     UnknownTaskFrame,
 )
-from components.controller.hqp import HqpConfig, HqpLevel, HqpResult, solve_hqp
+from components.controller.hqp import HqpConfig, HqpLevel, HqpResult, HqpWorkspace, solve_hqp
 from components.controller.limits import (
     Bounds,
     LimitsConfig,
@@ -67,6 +67,7 @@ __all__ = [
     "HqpConfig",
     "HqpLevel",
     "HqpResult",
+    "HqpWorkspace",
     "HumanoidFrames",
     "InvalidControllerConfig",
     "LimitsConfig",

@@ -42,7 +42,11 @@ from components.controller.delay import push_configuration
 from components.controller.errors import ControllerError
 from components.controller.joint_io import JointLayout
 from components.controller.limits import build_limit_tables, compute_command_bounds
-from components.controller.measurement import absorb_object_poses, compute_tip_in_hole
+from components.controller.measurement import (
+    SeenObjects,
+    absorb_object_poses,
+    compute_tip_in_hole,
+)
 from components.controller.part_controllers import PartControllers, uses_measured_task
 from components.controller.plan_input import PlanRejected, checked_trajectory
 from components.controller.synthesis import GRIPPER_IN_HANDLE
@@ -96,6 +100,8 @@ class ControllerComponent:
         self.layout = JointLayout(self.robot, space)
         self._tables = build_limit_tables(self.robot, space, config.limits)
         self._T_tool_tip = scenario.tool.bit.T_tool_tip()
+        # the last (image, handle) → tip-in-hole pose: an image serves ~20 ticks (see _tip_in_hole)
+        self._last_tip_in_hole: tuple[SeenObjects, str, FloatArray] | None = None
         self.spec = ComponentSpec(
             name="controller",
             inputs={
@@ -237,8 +243,22 @@ class ControllerComponent:
             hole = self.parts.hole(handle)
         except ControllerError:
             return state, None, events  # reported when the part's controller is built
-        T_hole_tip = compute_tip_in_hole(seen, self._T_tool_tip, hole.T_part_hole)
+        T_hole_tip = self._tip_in_hole(seen, handle, hole.T_part_hole)
         return state, Measurement(GRIPPER_IN_HANDLE, T_hole_tip, seen.stamp_ns), events
+
+    def _tip_in_hole(self, seen: SeenObjects, handle: str, T_part_hole: FloatArray) -> FloatArray:
+        """`compute_tip_in_hole`, computed once per image and handle, not once per tick.
+
+        A cache, not state: the entry keeps the `seen` it was computed from, so an identity
+        check proves a hit, and a hit returns what the computation would.
+        """
+        last = self._last_tip_in_hole
+        if last is not None and last[0] is seen and last[1] == handle:
+            return last[2]
+        T_hole_tip = compute_tip_in_hole(seen, self._T_tool_tip, T_part_hole)
+        T_hole_tip.flags.writeable = False  # shared by the ticks of this image
+        self._last_tip_in_hole = (seen, handle, T_hole_tip)
+        return T_hole_tip
 
     def _report_problem(
         self, state: State, problem: str, now_ns: int

@@ -65,7 +65,12 @@ def push_configuration(
     between two entries.
     """
     if history and history[-1].stamp_ns >= stamp_ns:
-        history = tuple(h for h in history if h.stamp_ns < stamp_ns)
+        # the history is sorted by stamp: drop from the end (usually one entry, pushed again
+        # at the same time by the component and then by the task controller)
+        end = len(history) - 1
+        while end > 0 and history[end - 1].stamp_ns >= stamp_ns:
+            end -= 1
+        history = history[:end]
     cut = stamp_ns - keep_ns
     first = 0
     while first + 1 < len(history) and history[first + 1].stamp_ns <= cut:

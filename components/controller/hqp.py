@@ -12,10 +12,15 @@ SVD of A_k Z_{k−1}; directions with a singular value ≤ `rank_tolerance` are 
 singular task does not freeze what it cannot move). Each level is then a small QP in z with the
 bounds as general inequalities, solved by PIQP. With ``solver="auto"`` PIQP runs only when the
 unconstrained optimum (closed form from the SVD) violates a bound — it is then the QP's exact
-optimum, so the result is the same up to the QP's tolerance, and much cheaper.
+optimum, so the result is the same up to the QP's tolerance, and much cheaper. The last
+level needs no null space: with damping it is solved by its normal equations.
 
 Without active bounds and with μ = 0 the result is the classic recursive pseudo-inverse with
 null-space projectors, u_k = u_{k−1} + (A_k P_{k−1})⁺ (b_k − A_k u_{k−1}).
+
+At 12 variables the arithmetic is a few microseconds; what costs is the number of numpy and
+PIQP calls, so the code below keeps them few (one SVD per level, no stacking, PIQP solvers
+kept in an `HqpWorkspace`).
 """
 
 from __future__ import annotations
@@ -83,13 +88,64 @@ class HqpResult(NamedTuple):
     failed_levels: tuple[int, ...]
 
 
-def solve_hqp(levels: Sequence[HqpLevel], bounds: Bounds, config: HqpConfig) -> HqpResult:
+class HqpWorkspace:
+    """PIQP solvers kept between solves, one per tolerance: a solver's construction and its
+    settings cost ~5 µs of the ~30 µs of a level's QP.
+
+    Every QP is set up anew on the kept solver (PIQP re-dimensions on `setup`, and at this
+    size `setup` costs what `update` does). A re-set-up solver returns bit for bit what a
+    fresh one would, whatever it solved before — `update` would not: it keeps part of the
+    previous preconditioning. So the workspace is a cache, not state, and a controller that
+    holds one stays a pure function of its inputs.
+    """
+
+    def __init__(self) -> None:
+        self._solvers: dict[float, piqp.DenseSolver] = {}
+
+    def solve(
+        self,
+        eps_abs: float,
+        P: FloatArray,
+        c: FloatArray,
+        G: FloatArray | None = None,
+        h_l: FloatArray | None = None,
+        h_u: FloatArray | None = None,
+        x_l: FloatArray | None = None,
+        x_u: FloatArray | None = None,
+    ) -> FloatArray | None:
+        """argmin ½ xᵀPx + cᵀx s.t. h_l ≤ Gx ≤ h_u, x_l ≤ x ≤ x_u; None if PIQP fails.
+
+        P must be Fortran-ordered, as G (PIQP reads column-major matrices).
+        """
+        solver = self._solvers.get(eps_abs)
+        if solver is None:
+            solver = piqp.DenseSolver()
+            settings = solver.settings
+            settings.verbose = False
+            settings.eps_abs = eps_abs
+            # the level optimum is often ~0 when bounds are active: a relative duality gap
+            # then never closes although primal and dual residuals have converged
+            settings.check_duality_gap = False
+            self._solvers[eps_abs] = solver
+        solver.setup(P, c, None, None, G, h_l, h_u, x_l, x_u)
+        if solver.solve() != piqp.PIQP_SOLVED:
+            return None
+        return np.array(solver.result.x, dtype=np.float64)  # a copy: the solver reuses it
+
+
+def solve_hqp(
+    levels: Sequence[HqpLevel],
+    bounds: Bounds,
+    config: HqpConfig,
+    workspace: HqpWorkspace | None = None,
+) -> HqpResult:
     """Solve the lexicographic problem of the module docstring.
 
     Args:
         levels: Levels in decreasing priority; each A has nu columns.
         bounds: Box on u; lower ≤ upper.
         config: Solver settings.
+        workspace: PIQP solvers to reuse (same results, faster); a fresh one when None.
 
     Returns:
         The command and solver statistics.
@@ -97,132 +153,152 @@ def solve_hqp(levels: Sequence[HqpLevel], bounds: Bounds, config: HqpConfig) -> 
     Raises:
         ShapeMismatch: If a level's shapes do not agree with the bounds.
     """
-    nu = bounds.lower.shape[0]
-    u = np.clip(np.zeros(nu), bounds.lower, bounds.upper)
-    Z: FloatArray | None = None  # None: identity (nothing locked yet)
+    lower, upper = bounds
+    nu = lower.shape[0]
+    for k, (A, b) in enumerate(levels):
+        if A.ndim != 2 or A.shape[1] != nu or b.shape != A.shape[:1]:
+            raise ShapeMismatch(f"level {k} (A, b)", (A.shape[0], nu), A.shape)
+    last = len(levels) - 1  # needs no null space
+    if workspace is None:
+        workspace = HqpWorkspace()
+    # candidate · [1, −1]ᵀ ≥ limits ⟺ lower − tol ≤ candidate ≤ upper + tol (one comparison)
+    limits = np.array((lower, -upper)) - config.bound_tolerance  # (2, nu)
+    context = _Context(bounds, limits, config, workspace, config.damping * config.damping)
+    u = np.minimum(np.maximum(0.0, lower), upper)
+    free = _Free(None, not u.any())
     ranks: list[int] = []
     qp_solves, failed = 0, []
-    for k, level in enumerate(levels):
-        if level.A.ndim != 2 or level.A.shape[1] != nu or level.b.shape != level.A.shape[:1]:
-            raise ShapeMismatch(f"level {k} (A, b)", (level.A.shape[0], nu), level.A.shape)
-        if level.A.shape[0] == 0 or (Z is not None and Z.shape[1] == 0):
+    for k, (A, b) in enumerate(levels):
+        if A.shape[0] == 0 or (free.Z is not None and free.Z.shape[1] == 0):
             ranks.append(0)
             continue
-        step = _solve_level(level, u, Z, bounds, config, last=k == len(levels) - 1)
-        u, Z = step.u, step.Z
+        step = _solve_level(A, b, u, free, context, last=k == last)
+        u, free = step.u, step.free
         ranks.append(step.rank)
         qp_solves += step.used_qp
         if not step.ok:
             failed.append(k)
-    u = np.minimum(np.maximum(u, bounds.lower), bounds.upper)  # the QP's own tolerance
+    u = np.minimum(np.maximum(u, lower), upper)  # the QP's own tolerance
     return HqpResult(u, tuple(ranks), qp_solves, tuple(failed))
+
+
+_SIGNS = np.array(((1.0,), (-1.0,)))
+
+
+class _Context(NamedTuple):
+    """What every level of one solve shares."""
+
+    bounds: Bounds
+    limits: FloatArray  # (lower − bound_tolerance, −upper − bound_tolerance), (2, nu)
+    config: HqpConfig
+    workspace: HqpWorkspace
+    mu2: float  # damping²
+
+
+class _Free(NamedTuple):
+    """The directions the levels above left free, and whether u has no component in them.
+
+    Attributes:
+        Z: Orthonormal basis (nu, r); None for the identity (nothing locked yet).
+        orthogonal: Zᵀu = 0 (up to rounding, ~1e-17, taken as exactly 0), so that Zᵀu and
+            its terms need not be computed. True at the start when u = 0; after a damped
+            closed-form level that locked all its singular directions (the damping pulls u's
+            component in the directions a level does not see back to zero); unchanged by an
+            undamped closed-form level; False after a QP.
+    """
+
+    Z: FloatArray | None
+    orthogonal: bool
 
 
 class _LevelStep(NamedTuple):
     u: FloatArray
-    Z: FloatArray
+    free: _Free
     rank: int
     used_qp: bool
     ok: bool
 
 
 def _solve_level(
-    level: HqpLevel,
+    A: FloatArray,
+    b: FloatArray,
     u: FloatArray,
-    Z: FloatArray | None,
-    bounds: Bounds,
-    config: HqpConfig,
+    free: _Free,
+    context: _Context,
     last: bool,
 ) -> _LevelStep:
-    AZ = level.A if Z is None else level.A @ Z  # (m, r)
-    r = AZ.shape[1]
-    residual = level.b - level.A @ u
-    Zt_u = u if Z is None else Z.T @ u
-    if last and config.damping > 0.0:
+    """One level: closed form, then PIQP if that leaves the bounds (or always, ``piqp``).
+
+    With damping, the optimum of ||AZ z − residual||² + μ²||u + Z z||² is u_new = u_⊥ +
+    Z V_k (s ⊙ (U_kᵀ residual + s ⊙ V_kᵀ x) / (s² + μ²)), from AZ = U diag(s) Vᵀ (k = len(s)),
+    x = Zᵀu and u_⊥ = u − Z x: in the directions the level does not see, u's component goes
+    to zero. Without damping it is u + Z V_r (U_rᵀ residual / s_r) over the `rank` directions.
+    """
+    Z, mu2 = free.Z, context.mu2
+    AZ = A if Z is None else A @ Z  # (m, r)
+    residual = b if Z is None and free.orthogonal else b - A @ u  # u = 0 on the first level
+    x = None if free.orthogonal else (u if Z is None else Z.T @ u)  # None: zero
+    if last and mu2 > 0.0:
         # no level below: the null space is not needed, the damped normal equations suffice
-        rank, null = min(AZ.shape), np.zeros((r, 0))
-        mu2 = config.damping * config.damping
-        z = np.linalg.solve(AZ.T @ AZ + mu2 * np.eye(r), AZ.T @ residual - mu2 * Zt_u)
-    else:
-        U, s, Vt = np.linalg.svd(AZ, full_matrices=True)
-        rank = int(np.count_nonzero(s > config.rank_tolerance))
-        z = _closed_form(U, s, Vt, residual, Zt_u, rank, config.damping)
-        null = Vt[rank:].T  # (r, r − rank)
-    candidate = u + (z if Z is None else Z @ z)
-    tol = config.bound_tolerance
-    inside = bool(
-        (candidate >= bounds.lower - tol).all() and (candidate <= bounds.upper + tol).all()
-    )
-    used_qp, ok = False, True
-    if config.solver == "piqp" or not inside:
-        used_qp = True
-        z_qp = _solve_qp(AZ, residual, u, Z, bounds, config)
-        ok = z_qp is not None
-        z = z_qp if z_qp is not None else np.zeros(r)
+        r = AZ.shape[1]
+        H = AZ.T @ AZ
+        H.flat[:: r + 1] += mu2
+        rhs = AZ.T @ residual
+        z = np.linalg.solve(H, rhs if x is None else rhs - mu2 * x)
         candidate = u + (z if Z is None else Z @ z)
-        candidate = np.minimum(np.maximum(candidate, bounds.lower), bounds.upper)
-    return _LevelStep(candidate, null if Z is None else Z @ null, rank, used_qp, ok)
-
-
-def _closed_form(
-    U: FloatArray,
-    s: FloatArray,
-    Vt: FloatArray,
-    residual: FloatArray,
-    Zt_u: FloatArray,
-    rank: int,
-    damping: float,
-) -> FloatArray:
-    """argmin_z ||AZ z − residual||² + μ² ||u + Z z||², from AZ = U diag(s) Vt."""
-    r = Vt.shape[0]
-    s_full = np.zeros(r)
-    s_full[: s.shape[0]] = s
-    Ut_b = np.zeros(r)
-    n = min(r, U.shape[0])
-    Ut_b[:n] = (U.T @ residual)[:n]
-    if damping > 0.0:
-        mu2 = damping * damping
-        denominator = s_full * s_full + mu2
-        coefficient = s_full / denominator
-        pull_back = mu2 / denominator
-        return Vt.T @ (coefficient * Ut_b - pull_back * (Vt @ Zt_u))
-    coefficient = np.zeros(r)
-    coefficient[:rank] = 1.0 / s_full[:rank]
-    return Vt.T @ (coefficient * Ut_b)
+        rank, next_free = min(AZ.shape), _Free(np.empty((u.shape[0], 0)), True)
+    else:
+        U, s, Vt = np.linalg.svd(AZ)
+        k = s.shape[0]
+        tolerance = context.config.rank_tolerance
+        # s is sorted decreasingly: count only if the smallest does not lock a direction
+        rank = k if s.item(-1) > tolerance else int(np.count_nonzero(s > tolerance))
+        W = Vt.T if Z is None else Z @ Vt.T  # (nu, r): the right singular vectors in u
+        Ut_b = (U.T if U.shape[0] == k else U[:, :k].T) @ residual  # (k,)
+        if mu2 > 0.0:
+            if x is not None:
+                Ut_b = Ut_b + s * (Vt[:k] @ x)
+            step = W[:, :k] @ (s / (s * s + mu2) * Ut_b)
+            u_perp = u if x is None else (u - x if Z is None else u - Z @ x)
+            candidate = u_perp + step
+            orthogonal = rank == k
+        else:
+            candidate = u + W[:, :rank] @ (Ut_b[:rank] / s[:rank])
+            orthogonal = free.orthogonal
+        next_free = _Free(W[:, rank:], orthogonal)
+    inside = bool((candidate * _SIGNS >= context.limits).all())  # False for NaN too
+    if context.config.solver != "piqp" and inside:
+        return _LevelStep(candidate, next_free, rank, False, True)
+    z_qp = _solve_qp(AZ, residual, u, x, Z, context)
+    z = z_qp if z_qp is not None else np.zeros(AZ.shape[1])  # failed: contributes nothing
+    candidate = u + (z if Z is None else Z @ z)
+    candidate = np.minimum(np.maximum(candidate, context.bounds.lower), context.bounds.upper)
+    return _LevelStep(candidate, _Free(next_free.Z, False), rank, True, z_qp is not None)
 
 
 def _solve_qp(
     AZ: FloatArray,
     residual: FloatArray,
     u: FloatArray,
+    x: FloatArray | None,
     Z: FloatArray | None,
-    bounds: Bounds,
-    config: HqpConfig,
+    context: _Context,
 ) -> FloatArray | None:
-    """The level's QP in z with PIQP's dense solver; None if it does not converge."""
-    r = AZ.shape[1]
-    mu2 = config.damping * config.damping
-    P = np.asfortranarray(AZ.T @ AZ + mu2 * np.eye(r))
-    c = -(AZ.T @ residual) + mu2 * (u if Z is None else Z.T @ u)
-    solver = piqp.DenseSolver()
-    solver.settings.verbose = False
-    solver.settings.eps_abs = config.qp_eps_abs
-    # the level optimum is often ~0 when bounds are active: a relative duality gap then
-    # never closes although primal and dual residuals have converged
-    solver.settings.check_duality_gap = False
-    lower, upper = bounds.lower - u, bounds.upper - u
+    """The level's QP in z (x = Zᵀu, None for zero) with PIQP; None if it does not converge."""
+    r, mu2 = AZ.shape[1], context.mu2
+    P = AZ.T @ AZ
+    P.flat[:: r + 1] += mu2
+    P = np.asfortranarray(P)
+    c = -(AZ.T @ residual)
+    if x is not None:
+        c = c + mu2 * x
+    lower, upper = context.bounds.lower - u, context.bounds.upper - u
+    eps, workspace = context.config.qp_eps_abs, context.workspace
     if Z is None:
-        solver.setup(P, c, None, None, None, None, None, lower, upper)
-    else:
-        # rows the level cannot move are satisfied already (u is inside the bounds)
-        movable = np.einsum("ij,ij->i", Z, Z) > 1e-18
-        rows = (np.isfinite(lower) | np.isfinite(upper)) & movable
-        if not np.any(rows):
-            solver.setup(P, c)
-        else:
-            G = np.asfortranarray(Z[rows])
-            solver.setup(P, c, None, None, G, lower[rows], upper[rows], None, None)
-    status = solver.solve()
-    if status != piqp.PIQP_SOLVED:
-        return None
-    return np.array(solver.result.x, dtype=np.float64)
+        return workspace.solve(eps, P, c, x_l=lower, x_u=upper)
+    # rows the level cannot move are satisfied already (u is inside the bounds)
+    movable = np.einsum("ij,ij->i", Z, Z) > 1e-18
+    rows = (np.isfinite(lower) | np.isfinite(upper)) & movable
+    if not rows.any():
+        return workspace.solve(eps, P, c)
+    return workspace.solve(eps, P, c, np.asfortranarray(Z[rows]), lower[rows], upper[rows])

@@ -66,6 +66,11 @@ class LimitTables(NamedTuple):
     joint_q: FloatArray  # their indices in q
     q_min: FloatArray  # their lower limits, margin included
     q_max: FloatArray  # their upper limits, margin included
+    # the same over all of u, so that the bounds take a few whole-vector operations:
+    neg_speed: FloatArray  # (nu,) −speed
+    q_of_u: FloatArray  # (nu,) index in q of each command's joint (0 where none)
+    q_min_of_u: FloatArray  # (nu,) q_min of each command's joint, −inf where none
+    q_max_of_u: FloatArray  # (nu,) q_max of each command's joint, +inf where none
 
 
 def build_limit_tables(robot: RobotModel, space: ControlSpace, config: LimitsConfig) -> LimitTables:
@@ -84,12 +89,22 @@ def build_limit_tables(robot: RobotModel, space: ControlSpace, config: LimitsCon
     finite = np.isfinite(lo) & np.isfinite(hi) & (hi - lo < 1e6)
     width = np.where(finite, hi - lo, 0.0)
     margin = np.minimum(config.position_margin, 0.25 * width)
+    joint_u = np.array(space.joint_index, dtype=np.intp)[finite]
+    joint_q = np.array(robot.actuated_q_index, dtype=np.intp)[finite]
+    q_min, q_max = (lo + margin)[finite], (hi - margin)[finite]
+    q_of_u = np.zeros(space.nu, dtype=np.intp)
+    q_min_of_u, q_max_of_u = np.full(space.nu, -np.inf), np.full(space.nu, np.inf)
+    q_of_u[joint_u], q_min_of_u[joint_u], q_max_of_u[joint_u] = joint_q, q_min, q_max
     return LimitTables(
         speed=speed,
-        joint_u=np.array(space.joint_index, dtype=np.intp)[finite],
-        joint_q=np.array(robot.actuated_q_index, dtype=np.intp)[finite],
-        q_min=(lo + margin)[finite],
-        q_max=(hi - margin)[finite],
+        joint_u=joint_u,
+        joint_q=joint_q,
+        q_min=q_min,
+        q_max=q_max,
+        neg_speed=-speed,
+        q_of_u=q_of_u,
+        q_min_of_u=q_min_of_u,
+        q_max_of_u=q_max_of_u,
     )
 
 
@@ -99,10 +114,9 @@ def compute_command_bounds(tables: LimitTables, q: FloatArray, config: LimitsCon
     A joint at q moving at u for `position_horizon_s` must stay inside [q_min, q_max]; a joint
     already outside may only move back, at most at its speed limit.
     """
-    lower, upper = -tables.speed.copy(), tables.speed.copy()
-    qj = q[tables.joint_q]
+    # where a command has no position limit, q_min = −inf and q_max = +inf leave its speed bound
+    q_u = q.take(tables.q_of_u)
     h = config.position_horizon_s
-    j = tables.joint_u
-    lower[j] = np.maximum(lower[j], np.minimum((tables.q_min - qj) / h, upper[j]))
-    upper[j] = np.minimum(upper[j], np.maximum((tables.q_max - qj) / h, lower[j]))
+    lower = np.maximum(tables.neg_speed, np.minimum((tables.q_min_of_u - q_u) / h, tables.speed))
+    upper = np.minimum(tables.speed, np.maximum((tables.q_max_of_u - q_u) / h, lower))
     return Bounds(lower, upper)

@@ -3,7 +3,9 @@
 A `TaskController` holds read-only resources (robot model, task levels, limit tables). Its
 `compute_command` is a pure function of (state, inputs): whatever changes future commands —
 the configuration history and the last measurement with its image-time configuration — is in
-the `ControllerState` it takes and returns.
+the `ControllerState` it takes and returns. What it keeps between ticks besides are caches
+whose hits give exactly what a recomputation would (PIQP solvers, SE3 forms of the held
+measurement): they make a tick cheaper, never different.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import replace
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -27,12 +30,43 @@ from components.controller.command import (
 from components.controller.control_space import ControlSpace
 from components.controller.delay import configuration_at, push_configuration
 from components.controller.errors import InvalidControllerConfig, ShapeMismatch
-from components.controller.hqp import HqpLevel, solve_hqp
+from components.controller.hqp import HqpLevel, HqpWorkspace, solve_hqp
 from components.controller.limits import build_limit_tables, compute_command_bounds
 from components.controller.tasks import Reference, RelativePoseTask, Task, TaskTerms
 from components.robot_model import RobotModel
 
 FloatArray = npt.NDArray[np.float64]
+
+
+class _TaskRows(NamedTuple):
+    """Where a task's rows go in its level, and what the QP and the report need of them.
+
+    Tasks are read-only once built, so their weights and row groups are read once here.
+    """
+
+    task: Task
+    rows: slice  # in the level's (A, b)
+    weights: FloatArray | None  # (m,); None when every weight is 1 (nothing to multiply)
+    linear_rows: tuple[int, ...]
+    angular_rows: tuple[int, ...]
+
+
+def _level_layout(level: Sequence[Task]) -> tuple[int, tuple[_TaskRows, ...]]:
+    """Row count of a level and the rows of each of its tasks."""
+    out, start = [], 0
+    for task in level:
+        weights = np.array(task.row_weights, dtype=np.float64)
+        out.append(
+            _TaskRows(
+                task,
+                slice(start, start + task.dim),
+                None if np.all(weights == 1.0) else weights,
+                tuple(task.linear_rows),
+                tuple(task.angular_rows),
+            )
+        )
+        start += task.dim
+    return start, tuple(out)
 
 
 class TaskController:
@@ -63,6 +97,13 @@ class TaskController:
         self.space = ControlSpace.from_robot(robot, self.config.drive)
         self._tables = build_limit_tables(robot, self.space, self.config.limits)
         self._u_columns = np.array(self.space.v_index, dtype=np.intp)
+        self._joint_u = np.array(self.space.joint_index, dtype=np.intp)
+        self._base_u = np.array(self.space.base_index, dtype=np.intp)
+        self._layouts = tuple(_level_layout(level) for level in self.levels)
+        self._entries = tuple(entry for _, layout in self._layouts for entry in layout)
+        self._workspace = HqpWorkspace()
+        # correction tuple of a held measurement -> its SE3, by task (see `_propagate`)
+        self._corrections: dict[str, tuple[tuple[float, ...], pin.SE3]] = {}
         self._measured: dict[str, RelativePoseTask] = {
             t.name: t
             for level in self.levels
@@ -99,11 +140,7 @@ class TaskController:
             ShapeMismatch: If q or the reference do not fit the model.
         """
         self._check_shapes(q, reference)
-        if not (
-            np.all(np.isfinite(q))
-            and np.all(np.isfinite(reference.q))
-            and np.all(np.isfinite(reference.v))
-        ):
+        if not np.isfinite(np.concatenate((q, reference.q, reference.v))).all():
             return state, self._zero_command("invalid_input")
         history = push_configuration(state.history, now_ns, q, self.config.history_ns)
         held = self._absorb(state.measurements, history, measurements, now_ns)
@@ -112,12 +149,14 @@ class TaskController:
         reference = Reference(reference.q, reference.v, measured)
         rows, terms = self.assemble_levels(q, reference)
         bounds = compute_command_bounds(self._tables, q, self.config.limits)
-        result = solve_hqp(rows, bounds, self.config.hqp)
-        v = self.space.to_velocity(result.u)
+        result = solve_hqp(rows, bounds, self.config.hqp, self._workspace)
+        u = result.u
+        v = np.zeros(self.space.nv)
+        v[self._u_columns] = u
         return state, Command(
-            joint_velocities=result.u[list(self.space.joint_index)],
-            base_twist=result.u[list(self.space.base_index)],
-            u=result.u,
+            joint_velocities=u.take(self._joint_u),
+            base_twist=u.take(self._base_u),
+            u=u,
             v=v,
             errors=self._errors(terms, measured),
             status="qp_failed" if result.failed_levels else "ok",
@@ -142,6 +181,8 @@ class TaskController:
         now_ns: int,
     ) -> tuple[HeldMeasurement, ...]:
         """Keep, per measured task, the newest usable measurement with q at its image time."""
+        if not measurements:
+            return held  # already one per task, sorted by task name
         by_task = {h.task: h for h in held}
         for m in measurements:
             T = np.asarray(m.T_target_frame, dtype=np.float64)
@@ -166,17 +207,29 @@ class TaskController:
 
     def _propagate(
         self, held: tuple[HeldMeasurement, ...], q: FloatArray, now_ns: int
-    ) -> dict[str, FloatArray]:
+    ) -> dict[str, pin.SE3]:
         """Measurements propagated to now (delay compensation), for those not too old."""
         out = {}
         for h in held:
             if now_ns - h.stamp_ns > self.config.max_measurement_age_ns:
                 continue
-            correction = pin.SE3(np.array(h.correction).reshape(4, 4))
             T_model_now = self._measured[h.task].compute_model_pose(self.robot, q)
             # = compensate_delay(T_meas(img), T_model(q_img), T_model(q_now))
-            out[h.task] = (correction * T_model_now).homogeneous
+            out[h.task] = self._correction(h) * T_model_now
         return out
+
+    def _correction(self, held: HeldMeasurement) -> pin.SE3:
+        """`held.correction` as an SE3, converted once per measurement, not once per tick.
+
+        The cache keeps the tuple it was built from, so an identity check proves a hit (the
+        tuple cannot be freed and its id reused while it is kept here).
+        """
+        cached = self._corrections.get(held.task)
+        if cached is not None and cached[0] is held.correction:
+            return cached[1]
+        correction = pin.SE3(np.array(held.correction).reshape(4, 4))
+        self._corrections[held.task] = (held.correction, correction)
+        return correction
 
     def assemble_levels(
         self, q: FloatArray, reference: Reference
@@ -191,30 +244,43 @@ class TaskController:
             One `HqpLevel` per level, and (level, task, terms) for each task.
         """
         rows, all_terms = [], []
-        for k, level in enumerate(self.levels):
-            A_blocks, b_blocks = [], []
-            for task in level:
-                terms = task.compute_terms(self.robot, q, reference)
-                w = task.row_weights
-                A_blocks.append(w[:, None] * terms.jacobian[:, self._u_columns])
-                b_blocks.append(w * terms.desired_rate)
-                all_terms.append((k, task, terms))
-            rows.append(HqpLevel(np.vstack(A_blocks), np.concatenate(b_blocks)))
+        robot, columns = self.robot, self._u_columns
+        for k, (m, layout) in enumerate(self._layouts):
+            if len(layout) == 1:  # the usual case: no stacking
+                (entry,) = layout
+                terms = entry.task.compute_terms(robot, q, reference)
+                A, b = terms.jacobian.take(columns, axis=1), terms.desired_rate
+                if entry.weights is not None:
+                    A *= entry.weights[:, None]
+                    b = entry.weights * b
+                all_terms.append((k, entry.task, terms))
+                rows.append(HqpLevel(A, b))
+                continue
+            A, b = np.empty((m, len(columns))), np.empty(m)
+            for entry in layout:
+                terms = entry.task.compute_terms(robot, q, reference)
+                A[entry.rows] = terms.jacobian.take(columns, axis=1)
+                b[entry.rows] = terms.desired_rate
+                if entry.weights is not None:
+                    A[entry.rows] *= entry.weights[:, None]
+                    b[entry.rows] *= entry.weights
+                all_terms.append((k, entry.task, terms))
+            rows.append(HqpLevel(A, b))
         return rows, all_terms
 
     def _errors(
-        self, terms: list[tuple[int, Task, TaskTerms]], measured: dict[str, FloatArray]
+        self, terms: list[tuple[int, Task, TaskTerms]], measured: dict[str, pin.SE3]
     ) -> tuple[TaskError, ...]:
         out = []
-        for k, task, t in terms:
+        for (k, task, t), entry in zip(terms, self._entries, strict=True):
             e = t.error.tolist()
             out.append(
                 TaskError(
                     name=task.name,
                     level=k,
                     error=tuple(e),
-                    linear_norm=math.sqrt(sum(e[i] * e[i] for i in task.linear_rows)),
-                    angular_norm=math.sqrt(sum(e[i] * e[i] for i in task.angular_rows)),
+                    linear_norm=math.sqrt(sum(e[i] * e[i] for i in entry.linear_rows)),
+                    angular_norm=math.sqrt(sum(e[i] * e[i] for i in entry.angular_rows)),
                     source="measured" if task.name in measured else "model",
                 )
             )

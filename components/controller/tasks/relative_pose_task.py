@@ -74,7 +74,8 @@ class RelativePoseTask(Task):
             frame: Robot frame whose pose is controlled (e.g. ``drill_tip``).
             relative_to: Robot frame the pose is expressed in; None for a world-fixed target.
             T_world_target: Pose of the world-fixed target (4x4); identity when omitted.
-            measured: Take the current value from `Reference.measurements[name]`.
+            measured: Take the current value from `Reference.measurements[name]` (a 4x4
+                matrix or a `pin.SE3`).
             gain: λ, in 1/s.
         """
         super().__init__(name, gain)
@@ -102,8 +103,12 @@ class RelativePoseTask(Task):
 
     def compute_model_pose(self, robot: RobotModel, q: FloatArray) -> pin.SE3:
         """T_target_frame(q) from the kinematic model."""
-        pin.framesForwardKinematics(robot.model, self._data, q)
-        return self._target_placement().actInv(self._data.oMf[self._frame_id])
+        model, data = robot.model, self._data
+        pin.forwardKinematics(model, data, q)  # then only the frames used, not all of them
+        pin.updateFramePlacement(model, data, self._frame_id)
+        if self._target_id is not None:
+            pin.updateFramePlacement(model, data, self._target_id)
+        return self._target_placement().actInv(data.oMf[self._frame_id])
 
     def compute_terms(self, robot: RobotModel, q: FloatArray, reference: Reference) -> TaskTerms:
         """Error log(T⁻¹ T*), its Jacobian and the desired rate (see `Task`)."""

@@ -19,13 +19,14 @@ from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
+import pinocchio as pin
 
 from components.controller.errors import InvalidControllerConfig
 from components.robot_model import RobotModel
 
 FloatArray = npt.NDArray[np.float64]
 
-_NO_MEASUREMENTS: Mapping[str, FloatArray] = MappingProxyType({})
+_NO_MEASUREMENTS: Mapping[str, FloatArray | pin.SE3] = MappingProxyType({})
 
 
 class Reference(NamedTuple):
@@ -34,14 +35,14 @@ class Reference(NamedTuple):
     Attributes:
         q: Planned configuration q_ref(t), (nq,).
         v: Planned velocity v_ref(t) in the model's velocity layout, (nv,).
-        measurements: Measured task values by task name (4x4 homogeneous matrices of
-            relative poses), already propagated to the current time. A measured task without
-            an entry here falls back to its kinematic model value.
+        measurements: Measured task values by task name (relative poses, as 4x4 homogeneous
+            matrices or `pin.SE3`), already propagated to the current time. A measured task
+            without an entry here falls back to its kinematic model value.
     """
 
     q: FloatArray
     v: FloatArray
-    measurements: Mapping[str, FloatArray] = _NO_MEASUREMENTS
+    measurements: Mapping[str, FloatArray | pin.SE3] = _NO_MEASUREMENTS
 
 
 class TaskTerms(NamedTuple):

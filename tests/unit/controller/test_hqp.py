@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from components.controller.hqp import HqpConfig, HqpLevel, solve_hqp
+from components.controller.hqp import HqpConfig, HqpLevel, HqpWorkspace, solve_hqp
 from components.controller.limits import Bounds
 
 NU = 13
@@ -104,3 +104,17 @@ def test_shape_mismatch_is_reported() -> None:
 
     with pytest.raises(ControllerError, match="level 0"):
         solve_hqp([HqpLevel(np.zeros((2, 3)), np.zeros(2))], _unbounded(), HqpConfig())
+
+
+def test_a_reused_workspace_gives_bit_identical_results(rng) -> None:
+    """The PIQP solvers kept between solves are a cache: what was solved before never shows."""
+    config = HqpConfig(damping=1e-3, solver="piqp")
+    shared = HqpWorkspace()
+    for rows in [(3, 4, 5), (6, 6), (2, 3, 3, 3), (5,), (3, 4, 5)]:
+        for _ in range(4):
+            bounds = Bounds(-rng.uniform(0.0, 0.2, NU), rng.uniform(0.0, 0.2, NU))
+            levels = [HqpLevel(10.0 * A, 10.0 * b) for A, b in _levels(rng, rows)]
+            reused = solve_hqp(levels, bounds, config, shared)
+            fresh = solve_hqp(levels, bounds, config)
+            assert reused.qp_solves == len(rows)
+            np.testing.assert_array_equal(reused.u, fresh.u)

@@ -13,6 +13,7 @@ from components.controller import (
     HqpConfig,
     HqpLevel,
     LimitsConfig,
+    Measurement,
     PostureTask,
     Reference,
     RelativePoseTask,
@@ -262,3 +263,27 @@ def test_non_finite_input_gives_a_zero_command(tiago_robot) -> None:
     )
     assert command.status == "invalid_input" and not np.any(command.u)
     assert state == controller.initial_state()
+
+
+def test_caches_never_change_a_command(tiago_robot, rng) -> None:
+    """A controller that already ran other ticks (QPs, measurements) answers as a fresh one."""
+    robot = tiago_robot
+    config = ControllerConfig(limits=LimitsConfig(joint_velocity_scale=0.05))  # QPs everywhere
+    tool = RelativePoseTask(robot, "tool", "drill_tip", measured=True, gain=3.0)
+    levels = [[BaseTrajectoryTask(robot)], [tool], [PostureTask(robot)]]
+    used = TaskController(robot, levels, config)
+    state = used.initial_state()
+    for k in range(12):
+        q = random_configuration(robot, rng)
+        # a new image every other tick: in between, the held measurement's cached form is used
+        seen = (Measurement(tool.name, homogeneous(tool.compute_model_pose(robot, q)), k),)
+        seen = seen if k % 2 == 0 else ()
+        reference = Reference(random_configuration(robot, rng), rng.standard_normal(13))
+        before = state
+        state, command = used.compute_command(state, q, reference, seen, now_ns=k)
+        _, fresh = TaskController(robot, levels, config).compute_command(
+            before, q, reference, seen, now_ns=k
+        )
+        assert all(e.source == "measured" for e in command.errors if e.name == tool.name)
+        assert command.qp_solves > 0 and command.errors == fresh.errors
+        np.testing.assert_array_equal(command.u, fresh.u)
