@@ -95,7 +95,7 @@ def build_tag_map(scenario_path: str) -> TagMap:
     Raises:
         ComponentError: If the scenario cannot be loaded.
     """
-    scenario = scenario_for("vision", scenario_path)
+    scenario = scenario_for("vision", scenario_path, tasks=("deburring", "box_flip"))
     return TagMap(
         tuple(
             TagPlacement(p.tag_id, p.object_name, p.size_m, np.array(p.T_object_tag))
