@@ -15,9 +15,6 @@ from __future__ import annotations
 import math
 from typing import Final
 
-import numpy as np
-import numpy.typing as npt
-
 from bus_schemas import Event, GripperCommand
 from components.runtime.contract import stamp
 from sim.box_flip_world import GRASP_ANGLE_TOLERANCE_RAD, BoxFlipWorld
@@ -29,18 +26,6 @@ GRIPPERS: Final = {
     for side in SIDES
     for name in (side, f"gripper_{side}_base_link", f"gripper_{side}_grasp")
 }
-
-
-def grasp_frame(world: BoxFlipWorld, link: str) -> npt.NDArray[np.float64] | None:
-    """`T_link_grasp` of a gripper link from the robot model (None: the link frame itself)."""
-    model = world.robot_model.model
-    name = link.replace("_base_link", "_grasp")
-    if not (model.existFrame(name) and model.existFrame(link)):
-        return None
-    f_link, f_grasp = model.frames[model.getFrameId(link)], model.frames[model.getFrameId(name)]
-    if f_link.parentJoint != f_grasp.parentJoint:
-        return None
-    return np.asarray((f_link.placement.inverse() * f_grasp.placement).homogeneous)
 
 
 def apply_gripper(world: BoxFlipWorld, command: GripperCommand, now_ns: int) -> Event:
@@ -68,13 +53,12 @@ def _close(world: BoxFlipWorld, link: str, command: GripperCommand, now_ns: int)
             f"{link} close refused: {box.name} is held by {world.held_by} already "
             "(one holder at a time)",
         )
-    T_link_grasp = grasp_frame(world, link)
-    handle, distance, angle = world.nearest_handle(link, T_link_grasp)
+    handle, distance, angle = world.nearest_handle(link)
     asked = ""
     if command.handle and command.handle not in (handle, f"{box.name}/{handle}"):
         asked = f" (the command named {command.handle!r})"
     where = f"{distance * 1e3:.1f} mm, {math.degrees(angle):.1f} deg"
-    if world.close_gripper(link, handle, T_link_grasp):
+    if world.close_gripper(link, handle):
         return _event(
             now_ns,
             "gripper_grasped",

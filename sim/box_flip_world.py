@@ -216,7 +216,7 @@ class BoxFlipWorld:
         Args:
             link: The gripper's link (e.g. ``gripper_left_base_link``).
             handle: Name of the box's handle.
-            T_link_grasp: The grasp frame in the link frame, 4x4 (default: the link frame).
+            T_link_grasp: The grasp frame in the link frame, 4x4 (default: the model's).
 
         Returns:
             Whether the box is now held by this gripper.
@@ -261,11 +261,26 @@ class BoxFlipWorld:
             detach(self.held)
             self.held, self.held_by, self.held_handle = None, None, None
 
+    def T_link_grasp(self, link: str) -> npt.NDArray[np.float64] | None:
+        """The robot model's grasp frame of a gripper link (``gripper_<side>_grasp`` on
+        ``gripper_<side>_base_link``) in the link frame, 4x4; None if the model has none."""
+        model = self.robot_model.model
+        name = link.replace("_base_link", "_grasp")
+        if name == link or not (model.existFrame(name) and model.existFrame(link)):
+            return None
+        f_link, f_grasp = model.frames[model.getFrameId(link)], model.frames[model.getFrameId(name)]
+        if f_link.parentJoint != f_grasp.parentJoint:
+            return None
+        return np.asarray((f_link.placement.inverse() * f_grasp.placement).homogeneous)
+
     def T_world_grasp(
         self, link: str, T_link_grasp: npt.ArrayLike | None = None
     ) -> npt.NDArray[np.float64]:
-        """True pose of a grasp frame on a robot link, 4x4."""
+        """True pose of a grasp frame on a robot link, 4x4 (default: the model's grasp frame
+        of that link, `T_link_grasp`, or the link frame if it has none)."""
         T = self.robot.link_pose(link)
+        if T_link_grasp is None:
+            T_link_grasp = self.T_link_grasp(link)
         return T if T_link_grasp is None else T @ np.asarray(T_link_grasp, dtype=np.float64)
 
     def set_box_pose(self, T_world_box: npt.ArrayLike) -> None:

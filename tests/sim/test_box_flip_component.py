@@ -26,7 +26,6 @@ from bus_schemas import (
 from components.robot_model.talos_grasp import GRASP_DEPTH_M
 from components.runtime import InputBuffer, Stepper
 from sim.attachment import grasp_error
-from sim.box_flip_gripper import grasp_frame
 from sim.component import SimComponent, SimConfig
 from sim.poses import from_sapien, planar_matrix
 
@@ -250,7 +249,7 @@ def test_grasp_then_release_through_gripper_commands(physics_only: SimComponent)
     state, _ = sim.step(state, [], 0)
     world = sim.world
     T_box_handle = world.task.box.handle("left").pose.matrix()
-    T_link_grasp = grasp_frame(world, LEFT)
+    T_link_grasp = world.T_link_grasp(LEFT)
     assert T_link_grasp is not None
     T_world_grasp = world.T_world_grasp(LEFT, T_link_grasp)
     world.set_box_pose(T_world_grasp @ np.linalg.inv(T_box_handle))
@@ -314,13 +313,13 @@ def test_the_grasp_frame_of_the_robot_model_is_where_the_hand_grasps() -> None:
     try:
         state, _ = sim.step(sim.initial_state(0), [], 0)
         world, T_box_handle = sim.world, sim.scenario.task.box.handle("left").pose.matrix()
-        T_link_grasp = grasp_frame(world, LEFT)
+        T_link_grasp = world.T_link_grasp(LEFT)
         assert T_link_grasp is not None
         assert T_link_grasp[:3, 3] == pytest.approx((0.0, 0.0, -GRASP_DEPTH_M))
         header = Header(stamp_ns=0, seq=0, source="controller")
         kinds = []
         for k, T_link_handle in enumerate((np.eye(4), T_link_grasp), start=1):
-            T_world_handle = world.T_world_grasp(LEFT) @ T_link_handle
+            T_world_handle = world.robot.link_pose(LEFT) @ T_link_handle
             world.set_box_pose(T_world_handle @ np.linalg.inv(T_box_handle))
             state, outputs = sim.step(state, [GripperCommand(header=header, gripper="left",
                                                              close=True)], k * P)  # fmt: skip
