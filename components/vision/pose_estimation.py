@@ -3,9 +3,10 @@
 Camera frame: OpenCV optical frame (x right, y down, z forward), metres. A single tag's pose
 comes from ``SOLVEPNP_IPPE_SQUARE`` (the better of its two solutions). An object's pose comes
 from all corners of its visible tags in one PnP: every IPPE solution of every tag proposes an
-object pose; the proposal that most tags agree with (per-tag RMS reprojection error below a
-threshold) wins; Levenberg-Marquardt (``solvePnPRefineLM``) then refines it on the corners of
-the agreeing tags, and tags are re-classified once against the refined pose. Tags that do not
+object pose (and, with several tags, the same pose refined on every corner); the proposal that
+most tags agree with (per-tag RMS reprojection error below a threshold) wins;
+Levenberg-Marquardt (``solvePnPRefineLM``) then refines it on the corners of the agreeing tags,
+and tags are re-classified once against the refined pose. Tags that do not
 agree (wrong placement, bad corners, a half-occluded tag) are reported as rejected.
 """
 
@@ -218,6 +219,14 @@ def estimate_object_pose(
     ]
     if not proposals:
         return None
+    if len(seen) > 1:
+        # One small tag's orientation is loose (IPPE on ~30 px): projected from it, a tag
+        # 15 cm away can be 10 px off although both are right. So each proposal is also
+        # refined on every corner first; a tag that really disagrees (wrong placement, bad
+        # corners) keeps the joint fit poor, and the unrefined proposals still win then.
+        proposals += [
+            _refine(T, obj_pts, img_pts, camera, cfg.refine_max_iterations) for T in proposals
+        ]
     T = _consensus(proposals, obj_pts, img_pts, camera, cfg.max_tag_reprojection_px)
     inliers = _per_tag_rms(T, obj_pts, img_pts, camera) <= cfg.max_tag_reprojection_px
     for _ in range(2):
