@@ -1,4 +1,5 @@
-"""Evaluation of a deburring run from its recording (DESIGN §12), for `summary.json`.
+"""Evaluation of a run from its recording (DESIGN §12), for `summary.json`: deburring here,
+the box flip in `box_flip_evaluation.py`.
 
 A hole succeeds when the bit tip reaches the hole's depth (≥ 15 mm past the entry) and no
 contact between the tool and the part exceeds 5 N while its parts run. Ground truth comes from
@@ -17,6 +18,11 @@ import numpy.typing as npt
 from bus_schemas import FsmState, GroundTruth, Plan, PlanFailed, SampledFaults
 from components.recorder.reader import McapLog
 from components.scenario import Scenario
+from orchestrator.box_flip_evaluation import (
+    BoxFlipEvaluation,
+    evaluate_box_flip,
+    format_box_flip_table,
+)
 
 MAX_CONTACT_FORCE_N = 5.0
 HOME_TOLERANCE_RAD = 0.05
@@ -132,8 +138,16 @@ def _read(
     return plan, states, truths
 
 
-def evaluate_recording(path: Path, scenario: Scenario) -> RunEvaluation:
-    """Evaluate a run from its recording. Works on a truncated recording too."""
+def evaluate_recording(path: Path, scenario: Scenario) -> RunEvaluation | BoxFlipEvaluation:
+    """Evaluate a run from its recording, by the scenario's task. Works on a truncated
+    recording too."""
+    if scenario.task.kind == "box_flip":
+        return evaluate_box_flip(path, scenario)
+    return evaluate_deburring(path, scenario)
+
+
+def evaluate_deburring(path: Path, scenario: Scenario) -> RunEvaluation:
+    """Evaluate a deburring run from its recording."""
     evaluation = RunEvaluation()
     plan, states, truths = _read(path, evaluation)
     holes = {h.name: h for h in scenario.part.holes}
@@ -187,8 +201,10 @@ def _faults_json(msg: SampledFaults) -> dict[str, object]:
     }
 
 
-def format_table(evaluation: RunEvaluation) -> str:
+def format_table(evaluation: RunEvaluation | BoxFlipEvaluation) -> str:
     """The results table printed at the end of a run."""
+    if isinstance(evaluation, BoxFlipEvaluation):
+        return format_box_flip_table(evaluation)
     columns = ("hole", "result", "depth mm", "lateral mm", "angle deg", "max F N")
     widths = (-8, -8, 9, 11, 10, 8)
     cells = (f"{c:<{-w}}" if w < 0 else f"{c:>{w}}" for c, w in zip(columns, widths, strict=True))

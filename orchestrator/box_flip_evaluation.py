@@ -1,0 +1,158 @@
+"""Evaluation of a box-flip run from its recording (issue 10), for `summary.json`.
+
+A run succeeds when the box ends upside down within 1 cm and 3° of its planned placement (the
+task's `goal_in_surface` on the TRUE table) and the robot never fell. Balance is measured on
+the true state: the support margin (signed distance of the centre of mass's ground projection
+to the soles' support polygon, positive inside) at every tick, and the root's tilt.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+
+from bus_schemas import FsmState, GroundTruth, HumanoidTruth, PlanFailed, SampledFaults
+from components.planner.constraints.balance import sole_contacts, support_margin
+from components.recorder.reader import McapLog
+from components.robot_model import build_robot_model
+from components.scenario import Scenario
+from components.scenario.task import BoxFlipTask
+
+MAX_POSITION_ERROR_M = 0.01
+MAX_ANGLE_ERROR_RAD = float(np.radians(3.0))
+UPSIDE_DOWN_COS = float(np.cos(np.radians(10.0)))  # box z within 10° of straight down
+FALL_TILT_RAD = float(np.radians(20.0))
+MARGIN_EVERY_N_TICKS = 4  # support margin on every 4th tick (20 ms): ~30 µs each
+
+
+@dataclass
+class BoxResult:
+    """The box at the end of the run against its planned placement."""
+
+    position_error_m: float = float("nan")
+    angle_error_rad: float = float("nan")
+    upside_down: bool = False
+
+
+@dataclass
+class BalanceResult:
+    """The robot's balance over the run."""
+
+    min_com_margin_m: float = float("nan")
+    max_tilt_rad: float = float("nan")
+    fell: bool = False
+
+
+@dataclass
+class BoxFlipEvaluation:
+    """What `summary.json` holds for a box flip (plus timings added by the launcher)."""
+
+    box: BoxResult = field(default_factory=BoxResult)
+    balance: BalanceResult = field(default_factory=BalanceResult)
+    slip: dict[str, float] = field(default_factory=dict)
+    success: bool = False
+    final_state: str = ""
+    failure: str = ""
+    sim_time_s: float = 0.0
+    faults: dict[str, object] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, object]:
+        return asdict(self)
+
+
+def _poses(gt: GroundTruth) -> dict[str, npt.NDArray[np.float64]]:
+    return {o.name: o.pose.matrix() for o in gt.objects}
+
+
+def _angle(R: npt.NDArray[np.float64]) -> float:
+    return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
+
+
+def box_result(
+    T_world_box: npt.NDArray[np.float64],
+    T_world_table: npt.NDArray[np.float64],
+    goal_in_surface: npt.NDArray[np.float64],
+) -> BoxResult:
+    """The box's final pose against the planned placement on the (true) table."""
+    T_goal = T_world_table @ goal_in_surface
+    return BoxResult(
+        position_error_m=float(np.linalg.norm(T_world_box[:3, 3] - T_goal[:3, 3])),
+        angle_error_rad=_angle(T_goal[:3, :3].T @ T_world_box[:3, :3]),
+        upside_down=bool(T_world_box[2, 2] <= -UPSIDE_DOWN_COS),
+    )
+
+
+def evaluate_box_flip(path: Path, scenario: Scenario) -> BoxFlipEvaluation:
+    """Evaluate a box-flip run from its recording. Works on a truncated recording too."""
+    task = scenario.task
+    assert isinstance(task, BoxFlipTask)
+    evaluation = BoxFlipEvaluation()
+    robot = build_robot_model(scenario.robot_spec())
+    contacts = sole_contacts(robot)
+    margins: list[float] = []
+    tilts: list[float] = []
+    last: GroundTruth | None = None
+    joints: dict[int, tuple[float, ...]] = {}
+    topics = ["sim/ground_truth", "sim/humanoid_truth", "sim/faults", "fsm/state", "planner/plan"]
+    for m in McapLog(path).iter_messages(topics):
+        msg = m.decode()
+        if isinstance(msg, GroundTruth):
+            last = msg
+            joints[msg.header.stamp_ns] = msg.joint_positions_rad
+        elif isinstance(msg, HumanoidTruth):
+            tilts.append(msg.tilt_rad)
+            q_joints = joints.pop(msg.header.stamp_ns, None)
+            if q_joints is not None and len(tilts) % MARGIN_EVERY_N_TICKS == 1:
+                root = msg.root_pose
+                q = robot.compose_q((*root.position_m, *root.quaternion_xyzw), q_joints)
+                margins.append(support_margin(robot, q, contacts))
+        elif isinstance(msg, SampledFaults):
+            evaluation.faults = {k: v for k, v in msg.details.items()}
+            evaluation.slip = {k: v for k, v in msg.details.items() if k.startswith("slip_")}
+        elif isinstance(msg, FsmState):
+            evaluation.final_state = msg.state
+            evaluation.sim_time_s = msg.header.stamp_ns * 1e-9
+            if msg.state in ("failed", "aborted"):
+                evaluation.failure = msg.reason
+        elif isinstance(msg, PlanFailed):
+            evaluation.failure = f"planner: {msg.reason} ({msg.subject})"
+    if last is not None:
+        poses = _poses(last)
+        evaluation.box = box_result(
+            poses[task.box.name], poses[task.surface.name], task.goal_in_surface.matrix()
+        )
+        evaluation.sim_time_s = max(evaluation.sim_time_s, last.header.stamp_ns * 1e-9)
+    if tilts:
+        evaluation.balance = BalanceResult(
+            min_com_margin_m=min(margins) if margins else float("nan"),
+            max_tilt_rad=max(tilts),
+            fell=max(tilts) > FALL_TILT_RAD,
+        )
+    b = evaluation.box
+    evaluation.success = (
+        b.upside_down
+        and b.position_error_m <= MAX_POSITION_ERROR_M
+        and b.angle_error_rad <= MAX_ANGLE_ERROR_RAD
+        and bool(tilts)
+        and not evaluation.balance.fell
+    )
+    return evaluation
+
+
+def format_box_flip_table(evaluation: BoxFlipEvaluation) -> str:
+    """The results printed at the end of a box-flip run."""
+    b, bal = evaluation.box, evaluation.balance
+    verdict = "SUCCEEDED" if evaluation.success else "FAILED"
+    lines = [
+        f"box: upside down {b.upside_down}; position error {b.position_error_m * 1e3:.1f} mm, "
+        f"angle error {np.degrees(b.angle_error_rad):.2f} deg",
+        f"balance: min support margin {bal.min_com_margin_m * 1e3:.1f} mm, max tilt "
+        f"{np.degrees(bal.max_tilt_rad):.2f} deg, fell {bal.fell}",
+        f"final state {evaluation.final_state or '-'}; run {verdict}",
+    ]
+    if evaluation.failure:
+        lines.append(f"failure: {evaluation.failure}")
+    return "\n".join(lines)
