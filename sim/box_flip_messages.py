@@ -60,7 +60,8 @@ def root_estimate(world: BoxFlipWorld, now_ns: int) -> RootEstimate:
 
 def object_poses(world: BoxFlipWorld) -> tuple[NamedPose, ...]:
     """True world poses: the root (``root``), the box, the table, each handle
-    (``handle:<name>``), each gripper's grasp frame (``gripper:<link>``), the camera (``camera:head``)."""
+    (``handle:<name>``), each gripper's grasp frame (``gripper:<link>``), the camera
+    (``camera:head``)."""
     box, T_box = world.task.box, world.T_world_box()
     frames = [
         (ROOT_NAME, world.T_world_root()),

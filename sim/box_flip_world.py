@@ -20,7 +20,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import shutil
-import tempfile
 from pathlib import Path
 from typing import Final
 
@@ -35,6 +34,7 @@ from components.scenario.objects import Handle, MovableObject, Surface
 from components.scenario.task import BoxFlipTask
 from sim import faults as fault_lib
 from sim import groups
+from sim.assets import new_asset_folder
 from sim.attachment import Attachment, attach, detach, grasp_error, within_grasp_tolerance
 from sim.base import PlanarPose
 from sim.camera import capture_rgb, set_camera_shader
@@ -141,7 +141,7 @@ class BoxFlipWorld:
             self._standing.robot,
             self._standing.camera,
         )
-        self._assets = Path(tempfile.mkdtemp(prefix="sim_assets_"))
+        self._assets = new_asset_folder()
         surface = self.task.surface
         self.T_world_surface_true = surface_pose_with_offset(
             surface.pose.matrix(), self.box_faults.surface_offset

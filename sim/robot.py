@@ -9,7 +9,6 @@ kinematically by `set_base_pose` (see `sim/base.py`).
 
 from __future__ import annotations
 
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -119,11 +118,6 @@ class SimRobot:
         for joint in self.drives.joints:
             k, c = gains.prismatic if joint.type == "prismatic" else gains.revolute
             joint.set_drive_properties(k, c, 1e6, "force")
-
-    @classmethod
-    def asset_folder(cls) -> Path:
-        """A fresh temporary folder for generated assets."""
-        return Path(tempfile.mkdtemp(prefix="sim_assets_"))
 
     def reset(self, q: npt.ArrayLike) -> None:
         """Teleport the joints to `q` (spec order) at rest, drive targets there too."""

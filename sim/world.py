@@ -15,6 +15,7 @@ import sapien
 from components.robot_model import RobotModel, build_robot_model
 from components.scenario import Scenario
 from sim import faults as fault_lib
+from sim.assets import new_asset_folder
 from sim.base import DiffDriveLimits, PlanarPose, clip_command, integrate_unicycle, wrap_angle
 from sim.camera import capture_rgb, mount_head_camera, set_camera_shader
 from sim.errors import SimError
@@ -69,7 +70,7 @@ class World:
         self.T_holder_tool_true = scenario.tool.pose_in_holder.matrix() @ np.array(
             self.faults.T_tool_offset
         )
-        self._assets = SimRobot.asset_folder()
+        self._assets = new_asset_folder()
         if render:
             set_camera_shader(shader, eight_bit)
         self.scene = create_scene(self.dt_s)
