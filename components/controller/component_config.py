@@ -11,6 +11,7 @@ from components.controller.errors import InvalidControllerConfig
 from components.controller.hqp import HqpConfig
 from components.controller.limits import LimitsConfig
 from components.controller.measurement import SeenObjects
+from components.controller.support import Support
 from components.controller.synthesis import SynthesisGains
 from components.trajectory import Trajectory
 
@@ -24,7 +25,8 @@ class ControllerComponentConfig:
     """Configuration of the controller component.
 
     Attributes:
-        scenario: Path of the scenario file (robot, tool tip, holes, control and camera rates).
+        scenario: Path of the scenario file (robot, edge targets: the tool tip and holes, or
+            the box's handles and the table; control and camera rates).
         open_loop: Never use the measured (vision) task: the paper's comparison.
         gains: Task gains λ of the synthesis (1/s).
         limits: Command bounds (velocity limits, position-limit damping).
@@ -76,7 +78,11 @@ class ControllerComponentState:
         plan_generation: Count of accepted plans (a new plan restarts the measurements).
         control: The task controller's state (configuration history, held measurement).
         active: (plan generation, part index) of the last tick that ran a part.
-        seen: The newest image where the tool and the part were both seen.
+        seen: Per image set of the edge targets (Tiago: tool and part; box flip: the box,
+            the box and the table), the newest image where its objects were all seen.
+        support: A humanoid's support: the plan's world on its feet, the soles held.
+        gripper_part: (plan generation, part index, t_plan_s) of the last tick that ran a
+            part, for the gripper commands at a part's end (box flip only).
         measurement_lost: The measured task is currently dropped for a stale measurement.
         problem: The last invalid-input reason reported ("" when none): reported once.
         joint_names: Joint names of the last joint state (the command's order).
@@ -87,7 +93,9 @@ class ControllerComponentState:
     plan_generation: int = 0
     control: ControllerState = field(default_factory=ControllerState)
     active: tuple[int, int] = (-1, -1)
-    seen: SeenObjects | None = None
+    seen: tuple[SeenObjects | None, ...] = ()
+    support: Support | None = None
+    gripper_part: tuple[int, int, float] = (-1, -1, 0.0)
     measurement_lost: bool = False
     problem: str = ""
     joint_names: tuple[str, ...] = ()

@@ -26,6 +26,11 @@ class LimitsConfig:
         position_margin: Distance kept from the joint position limits (rad or m).
         position_horizon_s: A joint may only move towards a limit at a speed that keeps it
             inside within this time; must be at least the control period.
+        keep_inside: Actuated joint positions (spec order; empty: none) the margins must
+            leave inside: a joint's margin is at most its distance to the limit there. A
+            posture the robot starts in at a limit (Talos' grippers, its head pitched down)
+            would otherwise be pushed out of the margin at the first tick. The margin is at
+            most half that distance, so such a joint is not blocked either.
     """
 
     base_linear_speed_m_s: float = 0.5
@@ -33,6 +38,7 @@ class LimitsConfig:
     joint_velocity_scale: float = 1.0
     position_margin: float = 0.01
     position_horizon_s: float = 0.1
+    keep_inside: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         positive = {
@@ -89,6 +95,15 @@ def build_limit_tables(robot: RobotModel, space: ControlSpace, config: LimitsCon
     finite = np.isfinite(lo) & np.isfinite(hi) & (hi - lo < 1e6)
     width = np.where(finite, hi - lo, 0.0)
     margin = np.minimum(config.position_margin, 0.25 * width)
+    if config.keep_inside:
+        inside = np.array(config.keep_inside, dtype=np.float64)
+        if inside.shape != lo.shape:
+            raise InvalidControllerConfig(
+                f"keep_inside has {inside.shape[0]} positions for {lo.shape[0]} joints"
+            )
+        # half the room: a joint there may still move towards the limit, not block it at once
+        room = 0.5 * np.maximum(np.minimum(inside - lo, hi - inside), 0.0)
+        margin = np.where(finite, np.minimum(margin, room), margin)
     joint_u = np.array(space.joint_index, dtype=np.intp)[finite]
     joint_q = np.array(robot.actuated_q_index, dtype=np.intp)[finite]
     q_min, q_max = (lo + margin)[finite], (hi - margin)[finite]

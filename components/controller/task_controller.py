@@ -128,7 +128,8 @@ class TaskController:
         Args:
             state: State returned by the previous tick (or `initial_state()`).
             q: Measured configuration (encoders + odometry), (nq,).
-            reference: Plan at now: q_ref, v_ref (its `measurements` field is ignored).
+            reference: Plan at now: q_ref, v_ref, fixed references (its `measurements` are
+                replaced by the propagated `measurements` argument).
             measurements: New vision measurements (relative poses with their image time).
             now_ns: Simulation time of q.
 
@@ -146,7 +147,7 @@ class TaskController:
         held = self._absorb(state.measurements, history, measurements, now_ns)
         state = replace(state, history=history, measurements=held)
         measured = self._propagate(held, q, now_ns)
-        reference = Reference(reference.q, reference.v, measured)
+        reference = Reference(reference.q, reference.v, measured, reference.fixed)
         rows, terms = self.assemble_levels(q, reference)
         bounds = compute_command_bounds(self._tables, q, self.config.limits)
         result = solve_hqp(rows, bounds, self.config.hqp, self._workspace)

@@ -24,6 +24,8 @@ from components.robot_model import RobotModel
 FloatArray = npt.NDArray[np.float64]
 
 _LOCAL = pin.ReferenceFrame.LOCAL
+_ZERO_TWIST = np.zeros(6)
+_ZERO_TWIST.flags.writeable = False
 
 
 def resolve_frame(robot: RobotModel, name: str) -> int:
@@ -143,6 +145,9 @@ class RelativePoseTask(Task):
     def _reference_pose_and_velocity(
         self, robot: RobotModel, reference: Reference
     ) -> tuple[pin.SE3, FloatArray]:
+        fixed = reference.fixed.get(self.name)
+        if fixed is not None:  # held where it is, not on the plan
+            return as_se3(fixed, self.name), _ZERO_TWIST
         model, data = robot.model, self._data
         pin.forwardKinematics(model, data, reference.q, reference.v)
         pin.updateFramePlacement(model, data, self._frame_id)

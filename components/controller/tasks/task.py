@@ -38,11 +38,15 @@ class Reference(NamedTuple):
         measurements: Measured task values by task name (relative poses, as 4x4 homogeneous
             matrices or `pin.SE3`), already propagated to the current time. A measured task
             without an entry here falls back to its kinematic model value.
+        fixed: Reference values that do not follow the plan, by task name (pose tasks only,
+            4x4 or `pin.SE3`): the soles of a standing humanoid, held where they stand. Such
+            a task's reference velocity is zero.
     """
 
     q: FloatArray
     v: FloatArray
     measurements: Mapping[str, FloatArray | pin.SE3] = _NO_MEASUREMENTS
+    fixed: Mapping[str, FloatArray | pin.SE3] = _NO_MEASUREMENTS
 
 
 class TaskTerms(NamedTuple):
