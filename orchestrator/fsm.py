@@ -93,7 +93,8 @@ class PartInfo:
 class FsmConfig:
     """Attributes:
     period_ns: Tick (the control period).
-    servo_kinds: Part kinds that wait for the measured error (approach parts).
+    servo_kinds: Part kinds that wait for the measured error: approach parts (tool to hole,
+        gripper to handle) and place parts (object on its surface; the gripper opens after).
     linear_threshold_m / angular_threshold_rad: Converged when both norms are below.
     converge_timeout_s: Hold at most this long before retreating (or failing).
     max_retries: Retreat-and-retry attempts per part.
@@ -102,7 +103,7 @@ class FsmConfig:
     """
 
     period_ns: int = 5_000_000
-    servo_kinds: tuple[str, ...] = ("approach",)
+    servo_kinds: tuple[str, ...] = ("approach", "place")
     linear_threshold_m: float = 0.001
     angular_threshold_rad: float = 0.02
     converge_timeout_s: float = 8.0

@@ -68,7 +68,7 @@ class FsmComponent:
     Config = FsmComponentConfig
 
     def __init__(self, config: FsmComponentConfig) -> None:
-        scenario = scenario_for("fsm", config.scenario)
+        scenario = scenario_for("fsm", config.scenario, tasks=("deburring", "box_flip"))
         self.scenario_text = Path(config.scenario).read_text()
         self.config = config
         period = scenario.timing.control_period_ns

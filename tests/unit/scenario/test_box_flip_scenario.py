@@ -89,10 +89,11 @@ def test_deburring_parts_of_a_box_flip_are_a_clear_error() -> None:
         _ = s.tool
 
 
-@pytest.mark.parametrize("component", ["sim", "planner", "controller", "vision", "fsm"])
-def test_components_that_only_deburr_refuse_the_box_flip_by_name(component: str) -> None:
-    with pytest.raises(ComponentError, match=f"{component}: .*box_flip task"):
-        scenario_for(component, BOX_FLIP)
+def test_a_component_refuses_a_task_it_does_not_run_by_name() -> None:
+    with pytest.raises(ComponentError, match="planner: .*box_flip task; .*handles deburring"):
+        scenario_for("planner", BOX_FLIP)  # the default: deburring only
+    both = scenario_for("fsm", BOX_FLIP, tasks=("deburring", "box_flip"))
+    assert both.task.kind == "box_flip"
 
 
 def test_launch_refuses_the_box_flip_before_starting_anything(tmp_path: Path) -> None:
