@@ -1,6 +1,6 @@
 """Benchmark: the box-flip planner over seeds (success count, planning time, routes).
 
-Usage: python bench/plan_box_flip.py [--seeds N]
+Usage: python bench/plan_box_flip.py [--seeds N] [--scenario FILE]
 Goal (issue 10): 20/20 seeds, median planning time <= 5 s.
 """
 
@@ -22,8 +22,9 @@ SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "box_flip.toml"
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--seeds", type=int, default=20)
+    parser.add_argument("--scenario", type=Path, default=SCENARIO)
     args = parser.parse_args()
-    problem = build_box_flip_problem(load_scenario(SCENARIO))
+    problem = build_box_flip_problem(load_scenario(args.scenario))
     times, successes = [], 0
     for seed in range(args.seeds):
         start = time.perf_counter()

@@ -11,8 +11,14 @@ configuration on both soles with the CoM at the support centroid (`BoxFlipProble
 * ``lift``, ``transfer``, ``place``: the box on a sampled path (up by the lift height, up to
   a sampled height with a sampled shift towards the robot, half a turn about the world axis
   that takes the start placement to the goal in a sampled direction, down above the goal,
-  down onto it), the gripper following it;
-* ``transit``: straight joint motions with the root and legs re-projected onto balance.
+  down onto it), the gripper following it and the head keeping the box in view;
+* ``transit``: straight joint motions with the root and legs re-projected onto balance;
+  when that sweeps the hand through the table, the hand first backs away from it along a
+  line (`BoxFlipConfig.home_vias`).
+
+Path samples are projected from the previous one with a slight null-space pull towards the
+start posture (`BoxFlipConfig.projector`), which keeps the continuation off the joint
+limits over the half turn (grasp samples, projected from random seeds, take no pull).
 
 The first route whose every edge is realised is the plan; each route that fails says why.
 Effort is bounded by sample counts, so a seed gives the same result on every machine.
@@ -25,6 +31,7 @@ from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
+import pinocchio as pin
 
 from components.planner.box_flip_problem import BoxFlipProblem
 from components.planner.box_flip_routes import Route, box_flip_routes
@@ -34,6 +41,7 @@ from components.planner.box_guides import (
     hand_at,
     look_at_held,
     look_at_point,
+    slid,
     translated,
 )
 from components.planner.constraint_graph import Edge
@@ -143,8 +151,9 @@ def _carry(
         bp = BoxPath.through(poses[i : i + 2], [long_way])
         on_table = i in (0, len(poses) - 2)  # lift and place: the box touches the table
 
-        def guide(s: float, bp: BoxPath = bp, on_table: bool = on_table) -> tuple:
-            look = (look_at_held(p, gripper, handle),) if p.config.look_at and on_table else ()
+        def guide(s: float, bp: BoxPath = bp) -> tuple:
+            # the head follows the box all the way (switching the look-at on would jump)
+            look = (look_at_held(p, gripper, handle),) if p.config.look_at else ()
             return (hand_at(p, gripper, bp.at(s) @ p.T_box_handle[handle]), *look)
 
         steps = bp.steps(p.config.path_step_m, p.config.path_step_rad)
@@ -167,6 +176,40 @@ def _box_poses(run: _Run) -> tuple[list[npt.NDArray[np.float64]], bool]:
     return [T0, translated(T0, up), A, B, translated(TG, up), TG], bool(run.rng.integers(2))
 
 
+def _to_home(
+    run: _Run, q: npt.NDArray[np.float64], gripper: str, placement: str
+) -> npt.NDArray[np.float64]:
+    """A free motion from a pre-grasp `q` to the start posture (reversed: from it).
+
+    Straight in the joints when that is free; else the hand first backs away from the
+    table along a line (world -x, then up: `BoxFlipConfig.home_vias`) and goes straight
+    from there, so it does not sweep through the table's edge.
+    """
+    p = run.problem
+    checker = p.checkers[f"on_table:{placement}"]
+    out = straight_balanced(p, q, p.q_start, checker)
+    if out.path is not None:
+        return out.path
+    data = p.model.createData()
+    pin.framesForwardKinematics(p.model, data, q)
+    T_hand = data.oMf[p.gripper_frames[gripper]].homogeneous
+    for back, up in p.config.home_vias:
+        run.samples += 1
+        target = translated(T_hand, (-back, 0.0, up))
+
+        def guide(s: float, target: npt.NDArray[np.float64] = target) -> tuple:
+            return (hand_at(p, gripper, slid(T_hand, target, s)),)
+
+        steps = max(1, int(np.ceil(np.hypot(back, up) / p.config.path_step_m)))
+        away = follow_guide(p, q, guide, steps, checker, "arm")
+        if away.path is None:
+            continue
+        rest = straight_balanced(p, away.path[-1], p.q_start, checker)
+        if rest.path is not None:
+            return np.vstack([away.path, rest.path[1:]])
+    raise _Failed(f"transit {placement}: {out.reason} at s = {out.at:.2f}, and through every via")
+
+
 def _realise_one_hand(run: _Run, route: Route) -> None:
     p = run.problem
     (grasp,) = route.grasps
@@ -174,10 +217,7 @@ def _realise_one_hand(run: _Run, route: Route) -> None:
     to_transit, approach, lift, transfer_in = route.to_hold
     transfer_out, place, retreat, back = route.from_hold
     q_grasp, pre = _sample_grasp(run, g, h)
-    start = p.checkers["on_table:start"]
-    run.paths.append(
-        (to_transit, _leaf(straight_balanced(p, p.q_start, pre[-1], start), "transit"))
-    )
+    run.paths.append((to_transit, _to_home(run, pre[-1], g, "start")[::-1]))
     run.paths.append((approach, pre[::-1]))
     reason = ""
     for _ in range(p.config.transfer_samples):
@@ -197,8 +237,7 @@ def _realise_one_hand(run: _Run, route: Route) -> None:
         raise _Failed(f"transfer: no box path in {p.config.transfer_samples} samples ({reason})")
     away = _line(run, run.paths[-1][1][-1], g, h, "goal")
     run.paths.append((retreat, away))
-    goal = p.checkers["on_table:goal"]
-    run.paths.append((back, _leaf(straight_balanced(p, away[-1], p.q_start, goal), "transit")))
+    run.paths.append((back, _to_home(run, away[-1], g, "goal")))
 
 
 def _assemble(problem: BoxFlipProblem, run: _Run) -> PlannedPath:

@@ -41,7 +41,9 @@ class BoxFlipConfig:
     Attributes:
         grasp_samples: Random seeds projected onto a grasp, per route and hand.
         transfer_samples: Box paths (lift height, shift, turn direction) tried per route.
-        transit_vias: Via configurations tried when a straight free motion collides.
+        home_vias: (back, up) hand offsets (m) tried in order when the straight free
+            motion between a pre-grasp and the start posture collides: the hand first
+            goes back (world -x) and up by them, then straight to the posture.
         pregrasp_distance_m: Pre-grasp distance behind a handle, along its approach axis.
         lift_height_m: Height of the pre-placement above its placement.
         flip_height_m: Range of the box-centre heights above its start placement at which
@@ -54,19 +56,25 @@ class BoxFlipConfig:
         max_joint_jump_rad: Largest joint change between two consecutive path samples
             (larger means the projection jumped to another branch: the path is rejected).
         min_support_margin_m: Balance margin every configuration must keep.
-        look_at: Keep the box centre on the head camera's optical axis on approach, lift
-            and place edges.
+        joint_margin_rad: The planned joints keep this far inside their limits (the cubic
+            between two path samples may bulge a little past a joint riding its bound).
+        look_at: Keep the box centre on the head camera's optical axis on approach, lift,
+            transfer and place edges (while held, all the way: switching it on before the
+            place would make the head jump).
         velocity_scale: Fraction of the URDF velocity limits used.
         root_speed: Root linear (m/s) and angular (rad/s) velocity limit.
         path_speed: Largest speed along a path parameter (per second of path length).
         path_accel: Largest acceleration along a path parameter.
         collision: Security margins.
-        projector: Newton projector settings.
+        projector: Newton projector settings. Path samples, each projected from the
+            previous one, take its slight null-space pull towards the start posture (it
+            keeps the continuation off the joint limits); grasp samples take none. The
+            damping is small, or the Newton steps stall near the arm's singularities.
     """
 
     grasp_samples: int = 40
     transfer_samples: int = 8
-    transit_vias: int = 8
+    home_vias: tuple[tuple[float, float], ...] = ((0.2, 0.05), (0.35, 0.05), (0.35, 0.15))
     pregrasp_distance_m: float = 0.08
     lift_height_m: float = 0.04
     flip_height_m: tuple[float, float] = (0.14, 0.24)
@@ -76,6 +84,7 @@ class BoxFlipConfig:
     transit_step_rad: float = 0.01
     max_joint_jump_rad: float = 0.08
     min_support_margin_m: float = 0.03
+    joint_margin_rad: float = 0.005
     look_at: bool = True
     velocity_scale: float = 0.5
     root_speed: tuple[float, float] = (0.3, 0.5)
@@ -85,7 +94,13 @@ class BoxFlipConfig:
         default_factory=lambda: CollisionConfig(world_margin_m=0.01, self_margin_m=0.005)
     )
     projector: ProjectorConfig = field(
-        default_factory=lambda: ProjectorConfig(tolerance=1e-10, max_iterations=60)
+        default_factory=lambda: ProjectorConfig(
+            tolerance=1e-9,
+            max_iterations=60,
+            damping=1e-10,
+            posture_gain=0.05,
+            posture_iterations=1,
+        )
     )
 
 
@@ -178,6 +193,12 @@ def _velocity_indices(model: pin.Model, prefixes: tuple[str, ...]) -> list[int]:
     ]
 
 
+def _inside(bounds: JointBounds, fixed: set[int], margin_rad: float) -> JointBounds:
+    """`bounds` moved inwards by `margin_rad`, except for the joints that never move."""
+    margin = np.array([0.0 if v in fixed else margin_rad for v in bounds.v_index.tolist()])
+    return bounds._replace(lower=bounds.lower + margin, upper=bounds.upper - margin)
+
+
 def build_box_flip_problem(
     scenario: Scenario, config: BoxFlipConfig = BoxFlipConfig()
 ) -> BoxFlipProblem:
@@ -221,7 +242,7 @@ def build_box_flip_problem(
         contacts=contacts,
         camera_frame_id=robot.frame_id(scenario.camera.frame),
         q_start=q_start,
-        bounds=JointBounds.from_model(model),
+        bounds=_inside(JointBounds.from_model(model), fixed, config.joint_margin_rad),
         moving_v=np.array([i for i in range(model.nv) if i not in fixed], dtype=np.int64),
         legs_v=np.array([*range(6), *legs], dtype=np.int64),
         v_max=v_max,

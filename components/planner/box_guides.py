@@ -29,6 +29,15 @@ def translated(T: npt.NDArray[np.float64], offset: npt.ArrayLike) -> npt.NDArray
     return out
 
 
+def slid(
+    Ta: npt.NDArray[np.float64], Tb: npt.NDArray[np.float64], s: float
+) -> npt.NDArray[np.float64]:
+    """`Ta`'s rotation at the point a fraction `s` of the way from `Ta`'s origin to `Tb`'s."""
+    out = Ta.copy()
+    out[:3, 3] = (1.0 - s) * Ta[:3, 3] + s * Tb[:3, 3]
+    return out
+
+
 def along_local_z(T: npt.NDArray[np.float64], distance_m: float) -> npt.NDArray[np.float64]:
     """`T` moved by `distance_m` along its own z axis."""
     return translated(T, distance_m * T[:3, 2])

@@ -4,7 +4,9 @@ Event-driven (period 0): every request in the inbox is answered in order, on
 ``planner/plan``, stamped with the request's own stamp (the answer belongs to the request's
 time, so replay and the FSM's latched input see it at the same logical time, however long
 planning took). The scenario travels as TOML text in the request; the planning problem built
-from it (model, collision pairs, graph) is cached on the instance per text. The cache is a
+from it (model, collision pairs, graph) is cached on the instance per text. A deburring
+scenario is planned by `plan_task` (the request's goal may pick holes), a box flip by
+`plan_box_flip` (its goal is the task's: the request's goal list must be empty). The cache is a
 pure function of its key, so it changes no output and is not part of the state.
 """
 
@@ -15,13 +17,15 @@ from dataclasses import dataclass, replace
 
 from bus_schemas import Message, Plan, PlanFailed, PlanRequest
 from bus_schemas import PlanPart as PlanPartMsg
+from components.planner.box_flip import plan_box_flip
+from components.planner.box_flip_problem import BoxFlipProblem, build_box_flip_problem
 from components.planner.errors import PlannerError
 from components.planner.problem import PlanningProblem
 from components.planner.result import PlanFailure, PlannedPath
 from components.planner.scenario_adapter import build_problem
 from components.planner.search import plan_task
 from components.runtime.contract import ComponentError, ComponentSpec, InputSpec, stamp
-from components.scenario import ScenarioError, parse_scenario_text
+from components.scenario import Scenario, ScenarioError, parse_scenario_text
 from components.trajectory import trajectory_to_msg
 
 SCENARIO_NAME = "scenario_toml"  # stands for the file in scenario error messages
@@ -99,7 +103,7 @@ class PlannerComponent:
 
     def __init__(self, config: PlannerComponentConfig) -> None:
         self.config = config
-        self._problems: dict[str, PlanningProblem] = {}
+        self._problems: dict[str, PlanningProblem | BoxFlipProblem] = {}
         self.spec = ComponentSpec(
             name="planner",
             inputs={"fsm/plan_request": InputSpec("async")},
@@ -119,7 +123,7 @@ class PlannerComponent:
         outputs: list[Message] = [self.respond(m) for m in inbox if isinstance(m, PlanRequest)]
         return replace(state, answered=state.answered + len(outputs)), outputs
 
-    def problem_of(self, scenario_toml: str) -> PlanningProblem:
+    def problem_of(self, scenario_toml: str) -> PlanningProblem | BoxFlipProblem:
         """The planning problem of a scenario text (built once per distinct text).
 
         Raises:
@@ -128,7 +132,7 @@ class PlannerComponent:
         """
         problem = self._problems.get(scenario_toml)
         if problem is None:
-            problem = build_problem(parse_scenario_text(scenario_toml, SCENARIO_NAME))
+            problem = _build(parse_scenario_text(scenario_toml, SCENARIO_NAME))
             if len(self._problems) >= self.config.cache_size:
                 del self._problems[next(iter(self._problems))]  # oldest first
             self._problems[scenario_toml] = problem
@@ -151,6 +155,8 @@ class PlannerComponent:
         except PlannerError as exc:
             field = getattr(exc, "field", SCENARIO_NAME)
             return _failed(request, f"invalid_scenario: {exc}", field)
+        if isinstance(problem, BoxFlipProblem):
+            return self._respond_box_flip(request, problem)
         goal = _goal_problem(problem, tuple(request.goal))
         if isinstance(goal, tuple):
             return _failed(request, *goal)
@@ -160,3 +166,18 @@ class PlannerComponent:
         if isinstance(result, PlanFailure):
             return _failed(request, f"{result.reason}: {result.detail}", result.subject)
         return plan_message(request, result)
+
+    def _respond_box_flip(self, request: PlanRequest, problem: BoxFlipProblem) -> Plan | PlanFailed:
+        if request.goal:
+            return _failed(request, "invalid_request: a box flip takes no goal list", "goal")
+        result = plan_box_flip(problem, request.seed)
+        if isinstance(result, PlanFailure):
+            return _failed(request, f"{result.reason}: {result.detail}", result.subject)
+        return plan_message(request, result)
+
+
+def _build(scenario: Scenario) -> PlanningProblem | BoxFlipProblem:
+    """The planning problem of a scenario, by its task's kind."""
+    if scenario.task.kind == "box_flip":
+        return build_box_flip_problem(scenario)
+    return build_problem(scenario)

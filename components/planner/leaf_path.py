@@ -91,7 +91,7 @@ def follow_guide(
     for k in range(1, steps + 1):
         s = k / steps
         cs.constraints = (*problem.balance, *guide(s))
-        result = project(cs, q, active, problem.bounds, problem.config.projector)
+        result = project(cs, q, active, problem.bounds, problem.config.projector, problem.q_start)
         if not result.converged:
             return LeafPath(None, "not_converged", s)
         reason = check_sample(problem, q, result.q, checker, mode)
@@ -117,7 +117,9 @@ def straight_balanced(
     path, q = [qa], qa
     for k in range(1, steps + 1):
         guess = pin.integrate(problem.model, qa, (k / steps) * delta)
-        result = project(cs, guess, problem.legs_v, problem.bounds, problem.config.projector)
+        result = project(
+            cs, guess, problem.legs_v, problem.bounds, problem.config.projector, problem.q_start
+        )
         if not result.converged:
             return LeafPath(None, "not_converged", k / steps)
         reason = check_sample(problem, q, result.q, checker, mode)

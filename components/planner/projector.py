@@ -21,12 +21,18 @@ class ProjectorConfig:
         max_iterations: Newton iterations before giving up.
         damping: Levenberg–Marquardt damping added to ``J Jᵀ``.
         max_step: Largest velocity-space step per iteration (norm, rad or m).
+        posture_gain: With a posture given to `project`, the fraction of the way to it
+            taken per regularised iteration, in the constraints' null space.
+        posture_iterations: Iterations that take the posture pull (the first ones; the
+            later ones are plain Newton steps, so convergence is unchanged).
     """
 
     tolerance: float = 1e-9
     max_iterations: int = 40
     damping: float = 1e-6
     max_step: float = 0.5
+    posture_gain: float = 0.0
+    posture_iterations: int = 0
 
 
 class Projection(NamedTuple):
@@ -103,12 +109,21 @@ def _newton_step(
     return -J.T @ np.linalg.solve(A, e)
 
 
+def _null_space_pull(
+    J: npt.NDArray[np.float64], z: npt.NDArray[np.float64], damping: float
+) -> npt.NDArray[np.float64]:
+    # z projected on the (damped) null space of J: z - J⁺ J z, J⁺ = Jᵀ (J Jᵀ + λ I)⁻¹
+    A = J @ J.T + damping * np.eye(J.shape[0])
+    return z - J.T @ np.linalg.solve(A, J @ z)
+
+
 def project(
     constraints: ConstraintSet,
     q0: npt.NDArray[np.float64],
     active_v: npt.NDArray[np.int64],
     bounds: JointBounds,
     config: ProjectorConfig = ProjectorConfig(),
+    posture: npt.NDArray[np.float64] | None = None,
 ) -> Projection:
     """Project `q0` onto ``constraints`` moving only the velocity components `active_v`.
 
@@ -121,6 +136,9 @@ def project(
         active_v: Indices in v of the degrees of freedom that may move.
         bounds: Joint position limits.
         config: Tolerances and step sizes.
+        posture: (nq,) configuration the first `config.posture_iterations` steps are
+            pulled towards in the constraints' null space (a posture regularisation that
+            keeps a continuation away from joint limits and odd branches); None: no pull.
 
     Returns:
         The projection; `converged` False when the limits, a singularity or the iteration
@@ -133,16 +151,17 @@ def project(
     for iteration in range(config.max_iterations + 1):
         e, J = constraints.compute(q)
         err = float(np.max(np.abs(e))) if e.size else 0.0
-        if err < config.tolerance:
+        pull = posture is not None and iteration < config.posture_iterations
+        if err < config.tolerance and not pull:
             return Projection(q, True, err, iteration)
         if iteration == config.max_iterations:
             break
         active = np.asarray(active_v)
-        dq = _newton_step(J[:, active], e, config.damping)
+        dq = _step(model, J, e, q, active, config, posture if pull else None)
         blocked = _blocked(q, active, dq, limited, bounds)
         if blocked.any():
             active = active[~blocked]
-            dq = _newton_step(J[:, active], e, config.damping)
+            dq = _step(model, J, e, q, active, config, posture if pull else None)
         norm = float(np.linalg.norm(dq))
         if norm > config.max_step:
             dq *= config.max_step / norm
@@ -150,6 +169,24 @@ def project(
         v[active] = dq
         q = bounds.clip(pin.integrate(model, q, v))
     return Projection(q, False, err, config.max_iterations)
+
+
+def _step(
+    model: pin.Model,
+    J: npt.NDArray[np.float64],
+    e: npt.NDArray[np.float64],
+    q: npt.NDArray[np.float64],
+    active: npt.NDArray[np.int64],
+    config: ProjectorConfig,
+    posture: npt.NDArray[np.float64] | None,
+) -> npt.NDArray[np.float64]:
+    """The Newton step on the `active` columns, plus the null-space posture pull if any."""
+    Ja = J[:, active]
+    dq = _newton_step(Ja, e, config.damping)
+    if posture is not None:
+        z = config.posture_gain * pin.difference(model, q, posture)[active]
+        dq = dq + _null_space_pull(Ja, z, config.damping)
+    return dq
 
 
 def _blocked(

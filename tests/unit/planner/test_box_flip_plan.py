@@ -1,0 +1,204 @@
+"""The box flip planned on the constraint graph, checked every 20 ms along its trajectory.
+
+What the controller and the simulator rely on: both soles stay put, the centre of mass keeps
+3 cm inside the support polygon, nothing collides (self, robot × table, box × table except
+where the box is lifted off or put down), the gripper holds the box's handle from the lift to
+the place, the joints stay in their limits, and the box ends upside down where the task says.
+Planned once for the module (and once more for determinism).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+import pytest
+
+from bus_schemas import Header, Plan, PlanFailed, PlanRequest
+from components.planner import plan_scenario, scenario_graph
+from components.planner.box_flip import BoxFlipSearch, search_box_flip
+from components.planner.box_flip_problem import BoxFlipProblem, build_box_flip_problem
+from components.planner.box_guides import hand_at
+from components.planner.component import PlannerComponent, PlannerComponentConfig
+from components.planner.constraints import ConstraintSet
+from components.planner.constraints.balance import support_margin
+from components.planner.projector import JointBounds, project
+from components.planner.result import PlannedPath, PlanPart
+from components.scenario import load_scenario
+from components.scenario.task import BoxFlipTask
+from components.trajectory import trajectory_from_msg
+
+SCENARIO = Path(__file__).resolve().parents[3] / "scenarios" / "box_flip.toml"
+SEED = 0
+DT_S = 0.02
+HELD = ("lift", "transfer", "place")  # edge kinds on which a gripper carries the box
+TOUCHING = ("lift", "place")  # the box may touch the table (leaves or reaches it)
+
+
+class Flip(NamedTuple):
+    problem: BoxFlipProblem
+    search: BoxFlipSearch
+    plan: PlannedPath
+
+
+@pytest.fixture(scope="module")
+def flip() -> Flip:
+    problem = build_box_flip_problem(load_scenario(SCENARIO))
+    search = search_box_flip(problem, SEED)
+    assert isinstance(search.result, PlannedPath), search.result
+    return Flip(problem, search, search.result)
+
+
+def _part_at(parts: tuple[PlanPart, ...], t: float) -> PlanPart:
+    return next((p for p in parts if p.t_start_s <= t <= p.t_end_s), parts[-1])
+
+
+def _box_in_hand(
+    problem: BoxFlipProblem, data: pin.Data, part: PlanPart
+) -> npt.NDArray[np.float64]:
+    """World pose (4x4) of the box held by `part`'s gripper at its handle."""
+    T_grasp = data.oMf[problem.gripper_frames[part.gripper]].homogeneous
+    return T_grasp @ problem.T_grasp_box(part.handle)
+
+
+def _box_corners(
+    problem: BoxFlipProblem, T_box: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
+    task = load_scenario(SCENARIO).task
+    assert isinstance(task, BoxFlipTask)
+    half = np.array(task.box.size_m) / 2
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    return (signs * half) @ T_box[:3, :3].T + T_box[:3, 3]  # (8, 3)
+
+
+def _pose_error(T_a: npt.NDArray[np.float64], T_b: npt.NDArray[np.float64]) -> tuple[float, float]:
+    err = pin.log6(pin.SE3(T_a).actInv(pin.SE3(T_b)))
+    return float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3])), float(np.linalg.norm(err.angular))
+
+
+def test_the_search_realises_a_route_of_the_graph(flip: Flip) -> None:
+    chosen = [a for a in flip.search.attempts if a.ok]
+    assert len(chosen) == 1 and flip.search.attempts[-1].ok
+    kinds = [p.kind for p in flip.plan.parts]
+    assert kinds == ["transit", "approach", "lift", "transfer", "transfer", "place", "retreat",
+                     "transit"]  # fmt: skip
+    held = {(p.gripper, p.handle) for p in flip.plan.parts if p.kind in HELD}
+    assert len(held) == 1  # one grasp carries the flip (the wrist turn)
+    assert chosen[0].route.startswith("one hand")
+
+
+def test_every_sample_is_balanced_collision_free_and_on_its_constraints(flip: Flip) -> None:
+    p, plan, m = flip.problem, flip.plan, flip.problem.model
+    traj = plan.trajectory
+    soles = ConstraintSet(m, p.balance[:2])
+    limits = JointBounds.from_model(m)  # the robot's, not the planner's (tighter) ones
+    data = m.createData()
+    top = p.surface_top_m
+    worst = {"sole": 0.0, "margin": np.inf, "grasp": 0.0}
+    for t in np.arange(0.0, traj.duration_s + DT_S / 2, DT_S):
+        q = traj.evaluate(m, float(t)).q
+        part = _part_at(plan.parts, float(t))
+        worst["sole"] = max(worst["sole"], soles.error(q))
+        worst["margin"] = min(worst["margin"], support_margin(p.robot, q, p.contacts))
+        assert limits.contains(q, 1e-9), f"joint limit at t = {t:.2f}"
+        pin.framesForwardKinematics(m, data, q)
+        if part.kind in HELD:
+            checker = p.checkers[f"held:{part.gripper}:{part.handle}"]
+            pairs = checker.colliding_pairs(q, "exact")
+            if part.kind in TOUCHING:  # resting on or leaving the table: no deeper than it
+                pairs = [pr for pr in pairs if set(pr) != {"box", "table"}]
+                lowest = _box_corners(p, _box_in_hand(p, data, part))[:, 2].min()
+                assert lowest >= top - 1e-4, f"box in the table at t = {t:.2f}"
+        else:
+            lifted = any(q.kind == "lift" and q.t_end_s <= t for q in plan.parts)
+            checker = p.checkers["on_table:goal" if lifted else "on_table:start"]
+            hand = f"gripper_{part.gripper}_" if part.gripper else "-"
+            pairs = [
+                pr
+                for pr in checker.colliding_pairs(q, "exact")
+                if not ("box" in pr and any(n.startswith(hand) for n in pr))
+            ]  # the approaching hand comes to rest against the box's face
+        assert not pairs, f"collision at t = {t:.2f} ({part.kind}): {pairs}"
+    assert worst["sole"] < 1e-4
+    assert worst["margin"] >= 0.03
+
+
+def test_the_gripper_holds_the_box_from_its_start_to_its_goal(flip: Flip) -> None:
+    p, plan, m = flip.problem, flip.plan, flip.problem.model
+    data = m.createData()
+    held = [part for part in plan.parts if part.kind in HELD]
+    ends = (("start", held[0].t_start_s, held[0]), ("goal", held[-1].t_end_s, held[-1]))
+    for placement, t, part in ends:
+        pin.framesForwardKinematics(m, data, plan.trajectory.evaluate(m, t).q)
+        T_box = _box_in_hand(p, data, part)
+        grasp = pin.log6(pin.SE3(p.placements[placement]).actInv(pin.SE3(T_box))).vector
+        assert np.max(np.abs(grasp)) < 1e-4, placement
+    task = load_scenario(SCENARIO).task
+    assert isinstance(task, BoxFlipTask)
+    goal = task.surface.pose.matrix() @ task.goal_in_surface.matrix()
+    position, angle = _pose_error(T_box, goal)
+    assert position < 1e-3 and angle < np.radians(0.5)
+    assert T_box[:3, 2] @ p.placements["start"][:3, 2] == pytest.approx(-1.0, abs=1e-6)
+    # between the two ends the box moves with the hand, without jumps
+    previous = None
+    for t in np.arange(held[0].t_start_s, held[-1].t_end_s, DT_S):
+        part = _part_at(plan.parts, float(t))
+        pin.framesForwardKinematics(m, data, plan.trajectory.evaluate(m, float(t)).q)
+        T_box = _box_in_hand(p, data, part)
+        if previous is not None:
+            assert np.linalg.norm(T_box[:3, 3] - previous[:3, 3]) < 0.05
+        previous = T_box
+
+
+def test_the_same_seed_gives_the_same_plan(flip: Flip) -> None:
+    again = search_box_flip(flip.problem, SEED).result
+    assert isinstance(again, PlannedPath)
+    assert again.parts == flip.plan.parts
+    np.testing.assert_array_equal(again.trajectory.times_s, flip.plan.trajectory.times_s)
+    np.testing.assert_array_equal(again.trajectory.q, flip.plan.trajectory.q)
+    np.testing.assert_array_equal(again.trajectory.v, flip.plan.trajectory.v)
+
+
+def test_plan_scenario_and_the_component_plan_a_box_flip(flip: Flip) -> None:
+    scenario = load_scenario(SCENARIO)
+    assert {s.name for s in scenario_graph(scenario).states.values()} == set(
+        flip.problem.graph.states
+    )
+    result = plan_scenario(scenario, SEED)
+    assert isinstance(result, PlannedPath)
+    np.testing.assert_array_equal(result.trajectory.q, flip.plan.trajectory.q)
+    component = PlannerComponent(PlannerComponentConfig())
+    text = SCENARIO.read_text(encoding="utf-8")
+    header = Header(stamp_ns=5_000_000, seq=1, source="fsm")
+    answer = component.respond(
+        PlanRequest(header=header, request_id=3, scenario_toml=text, seed=SEED, goal=())
+    )
+    assert isinstance(answer, Plan), answer
+    assert [p.kind for p in answer.parts] == [p.kind for p in flip.plan.parts]
+    np.testing.assert_array_equal(trajectory_from_msg(answer.trajectory).q, flip.plan.trajectory.q)
+    refused = component.respond(PlanRequest(header=header, request_id=4, scenario_toml=text,
+                                            seed=SEED, goal=("h1",)))  # fmt: skip
+    assert isinstance(refused, PlanFailed) and refused.subject == "goal"
+
+
+def test_the_posture_pull_moves_along_the_constraints_towards_the_posture(flip: Flip) -> None:
+    """What the path continuation relies on: from a configuration on the constraints, the
+    pulled projection stays on them (and in the limits) and comes nearer the posture."""
+    p, m = flip.problem, flip.problem.model
+    held = next(part for part in flip.plan.parts if part.kind == "transfer")
+    q = flip.plan.trajectory.evaluate(m, held.t_start_s).q
+    data = m.createData()
+    pin.framesForwardKinematics(m, data, q)
+    T_hand = data.oMf[p.gripper_frames[held.gripper]].homogeneous
+    cs = ConstraintSet(m, (*p.balance, hand_at(p, held.gripper, T_hand)))
+    assert cs.error(q) < 1e-6
+    config = replace(p.config.projector, posture_iterations=5)
+    out = project(cs, q, p.moving_v, p.bounds, config, p.q_start)
+    assert out.converged and cs.error(out.q) < 1e-8 and p.bounds.contains(out.q)
+    before = np.linalg.norm(pin.difference(m, p.q_start, q))
+    after = np.linalg.norm(pin.difference(m, p.q_start, out.q))
+    assert after < before - 1e-3
