@@ -2,29 +2,34 @@
 
 A run succeeds when the box ends upside down within 1 cm and 3° of its planned placement (the
 task's `goal_in_surface` on the TRUE table) and the robot never fell. Balance is measured on
-the true state: the support margin (signed distance of the centre of mass's ground projection
-to the soles' support polygon, positive inside) at every tick, and the root's tilt.
+the true state every 20 ms: the support margin (signed distance of the centre of mass's ground
+projection to the soles' support polygon, positive inside), whether a sole left the floor, and
+the root's tilt (reported only: the pelvis leans by design when the robot reaches down). The
+robot fell when its centre of mass left the support polygon or a sole lifted or rolled.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
+import pinocchio as pin
 
 from bus_schemas import FsmState, GroundTruth, HumanoidTruth, PlanFailed, SampledFaults
-from components.planner.constraints.balance import sole_contacts, support_margin
+from components.planner.constraints.balance import SoleContact, sole_contacts, support_margin
 from components.recorder.reader import McapLog
-from components.robot_model import build_robot_model
+from components.robot_model import RobotModel, build_robot_model
 from components.scenario import Scenario
 from components.scenario.task import BoxFlipTask
 
 MAX_POSITION_ERROR_M = 0.01
 MAX_ANGLE_ERROR_RAD = float(np.radians(3.0))
 UPSIDE_DOWN_COS = float(np.cos(np.radians(10.0)))  # box z within 10° of straight down
-FALL_TILT_RAD = float(np.radians(20.0))
+SOLE_LIFT_M = 0.02  # a sole this high above the floor has left it
+SOLE_ROLL_COS = float(np.cos(np.radians(10.0)))  # or tilted this much: the robot is falling
 MARGIN_EVERY_N_TICKS = 4  # support margin on every 4th tick (20 ms): ~30 µs each
 
 
@@ -85,6 +90,18 @@ def box_result(
     )
 
 
+def _a_sole_left_the_floor(
+    robot: RobotModel, q: npt.NDArray[np.float64], contacts: Sequence[SoleContact]
+) -> bool:
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    for contact in contacts:
+        T = data.oMf[robot.frame_id(contact.frame)]
+        if T.translation[2] > SOLE_LIFT_M or T.rotation[2, 2] < SOLE_ROLL_COS:
+            return True
+    return False
+
+
 def evaluate_box_flip(path: Path, scenario: Scenario) -> BoxFlipEvaluation:
     """Evaluate a box-flip run from its recording. Works on a truncated recording too."""
     task = scenario.task
@@ -94,6 +111,7 @@ def evaluate_box_flip(path: Path, scenario: Scenario) -> BoxFlipEvaluation:
     contacts = sole_contacts(robot)
     margins: list[float] = []
     tilts: list[float] = []
+    soles_off = False
     last: GroundTruth | None = None
     joints: dict[int, tuple[float, ...]] = {}
     topics = ["sim/ground_truth", "sim/humanoid_truth", "sim/faults", "fsm/state", "planner/plan"]
@@ -109,6 +127,7 @@ def evaluate_box_flip(path: Path, scenario: Scenario) -> BoxFlipEvaluation:
                 root = msg.root_pose
                 q = robot.compose_q((*root.position_m, *root.quaternion_xyzw), q_joints)
                 margins.append(support_margin(robot, q, contacts))
+                soles_off = soles_off or _a_sole_left_the_floor(robot, q, contacts)
         elif isinstance(msg, SampledFaults):
             evaluation.faults = {k: v for k, v in msg.details.items()}
             evaluation.slip = {k: v for k, v in msg.details.items() if k.startswith("slip_")}
@@ -129,7 +148,7 @@ def evaluate_box_flip(path: Path, scenario: Scenario) -> BoxFlipEvaluation:
         evaluation.balance = BalanceResult(
             min_com_margin_m=min(margins) if margins else float("nan"),
             max_tilt_rad=max(tilts),
-            fell=max(tilts) > FALL_TILT_RAD,
+            fell=soles_off or (bool(margins) and min(margins) < 0.0),
         )
     b = evaluation.box
     evaluation.success = (

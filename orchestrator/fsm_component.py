@@ -25,6 +25,7 @@ from bus_schemas import (
 )
 from components.runtime.contract import ComponentSpec, InputSpec, stamp
 from components.scenario.for_component import scenario_for
+from components.scenario.task import BoxFlipTask
 from orchestrator.fsm import (
     FINAL,
     ErrorNorms,
@@ -62,6 +63,9 @@ class FsmComponentState:
     plan_failure: str = ""
 
 
+GRASP_CONVERGENCE = 1.0 / 3.0  # box flip: converged within this fraction of the clearance
+
+
 class FsmComponent:
     """Runs the plan's parts: activation of each part, waiting for servo convergence."""
 
@@ -73,6 +77,12 @@ class FsmComponent:
         self.config = config
         period = scenario.timing.control_period_ns
         self.fsm_config = replace(config.fsm, period_ns=period)
+        if isinstance(scenario.task, BoxFlipTask):
+            # A grasp holds within the handle's clearance (1 cm), not the hole's 2 mm: converge
+            # to a third of the tightest clearance rather than the bit's 1 mm.
+            clearance = min(h.clearance_m for h in scenario.task.box.handles)
+            threshold = max(self.fsm_config.linear_threshold_m, clearance * GRASP_CONVERGENCE)
+            self.fsm_config = replace(self.fsm_config, linear_threshold_m=threshold)
         self.spec = ComponentSpec(
             name="fsm",
             inputs={

@@ -20,13 +20,11 @@ from bus_schemas import FsmState, decode
 from components.scenario import load_scenario
 from orchestrator.evaluation import evaluate_recording, format_table
 from orchestrator.graph import DEFAULT_GRAPH, LaunchGraph, ProcessEntry, load_graph
-from orchestrator.launcher import Launcher, LaunchError, RunPlan
+from orchestrator.launcher import Launcher, RunPlan
 from orchestrator.overrides import merge, parse_sets, substitute_scenario
 from orchestrator.run_ids import new_run_dir
 
 FINAL_STATES = ("done", "failed", "aborted")
-# Tasks the launch graph's components run end to end (the box flip: issue 10, in progress).
-LAUNCHABLE_TASKS = ("deburring",)
 
 
 @dataclass
@@ -126,11 +124,6 @@ def launch(opts: LaunchOptions, on_started: Callable[[Launcher], None] | None = 
             to inject traffic or kill a component.
     """
     scenario = load_scenario(opts.scenario)
-    if scenario.task.kind not in LAUNCHABLE_TASKS:
-        raise LaunchError(
-            f"{opts.scenario}: a {scenario.task.kind} task; the launch graph's components run "
-            f"{', '.join(LAUNCHABLE_TASKS)} tasks only so far"
-        )
     graph = load_graph(opts.graph)
     run_id, out = new_run_dir(opts.out)
     if opts.rerun:

@@ -15,8 +15,6 @@ from components.runtime.contract import ComponentError
 from components.scenario import ScenarioError, load_scenario, parse_scenario
 from components.scenario.for_component import scenario_for
 from components.scenario.task import BoxFlipTask
-from orchestrator.launch import LaunchOptions, launch
-from orchestrator.launcher import LaunchError
 
 BOX_FLIP = Path(__file__).resolve().parents[3] / "scenarios" / "box_flip.toml"
 
@@ -90,13 +88,7 @@ def test_deburring_parts_of_a_box_flip_are_a_clear_error() -> None:
 
 
 def test_a_component_refuses_a_task_it_does_not_run_by_name() -> None:
-    with pytest.raises(ComponentError, match="planner: .*box_flip task; .*handles deburring"):
+    with pytest.raises(ComponentError, match=r"planner: .*box_flip task; .*handles deburring"):
         scenario_for("planner", BOX_FLIP)  # the default: deburring only
     both = scenario_for("fsm", BOX_FLIP, tasks=("deburring", "box_flip"))
     assert both.task.kind == "box_flip"
-
-
-def test_launch_refuses_the_box_flip_before_starting_anything(tmp_path: Path) -> None:
-    with pytest.raises(LaunchError, match="box_flip task"):
-        launch(LaunchOptions(scenario=BOX_FLIP, out=tmp_path / "run"))
-    assert not (tmp_path / "run").exists()
