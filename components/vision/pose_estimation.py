@@ -8,6 +8,13 @@ most tags agree with (per-tag RMS reprojection error below a threshold) wins;
 Levenberg-Marquardt (``solvePnPRefineLM``) then refines it on the corners of the agreeing tags,
 and tags are re-classified once against the refined pose. Tags that do not
 agree (wrong placement, bad corners, a half-occluded tag) are reported as rejected.
+
+A pose that rests on ONE tag is not reported when that tag's corners fit no square well
+(`PoseEstimatorConfig.max_single_tag_reprojection_px`: a corner a few pixels off, e.g. partly
+hidden) or when its two IPPE solutions fit them about equally well
+(`PoseEstimatorConfig.max_single_tag_ambiguity`): either way a few pixels decide between two
+poses some 60° apart, and no other tag can tell which is right. A missing pose is a lost
+measurement; a flipped one is a wrong one, which a controller drives hard.
 """
 
 from __future__ import annotations
@@ -34,10 +41,20 @@ class PoseEstimatorConfig:
         max_tag_reprojection_px: A tag agrees with an object pose when the RMS reprojection
             error of its four corners is at most this, in pixels.
         refine_max_iterations: Iteration bound of the Levenberg-Marquardt refinement.
+        max_single_tag_reprojection_px: A pose from one agreeing tag is dropped when that
+            tag's RMS reprojection error exceeds this, in pixels (its four corners leave two
+            residual degrees of freedom: clean corners fit to ~0.1 px). In two recorded box
+            flip runs every flipped table pose (7 of ~1800 tag views, 58-65° off) had
+            0.6-1.0 px, with one corner 3-5 px off; correct ones 0.05 px median, 0.12 p90.
+        max_single_tag_ambiguity: A pose from one agreeing tag is dropped when the tag's
+            `TagPoseEstimate.ambiguity` (best / second IPPE error) exceeds this, in (0, 1];
+            1 keeps every pose (the flipped poses above: 0.57-0.91).
     """
 
     max_tag_reprojection_px: float = 1.5
     refine_max_iterations: int = 30
+    max_single_tag_reprojection_px: float = 0.3
+    max_single_tag_ambiguity: float = 0.6
 
     def __post_init__(self) -> None:
         name = type(self).__name__
@@ -47,6 +64,14 @@ class PoseEstimatorConfig:
             )
         if self.refine_max_iterations < 1:
             raise InvalidConfig(name, "refine_max_iterations", self.refine_max_iterations, ">= 1")
+        if not self.max_single_tag_reprojection_px > 0.0:
+            raise InvalidConfig(
+                name, "max_single_tag_reprojection_px", self.max_single_tag_reprojection_px, "> 0"
+            )
+        if not 0.0 < self.max_single_tag_ambiguity <= 1.0:
+            raise InvalidConfig(
+                name, "max_single_tag_ambiguity", self.max_single_tag_ambiguity, "in (0, 1]"
+            )
 
 
 @dataclass(frozen=True)
@@ -107,6 +132,21 @@ def _ippe_solutions(
     return sorted(sols, key=lambda s: s[1])
 
 
+def _ambiguity(sols: list[tuple[npt.NDArray[np.float64], float]]) -> float:
+    """Best / second IPPE reprojection error (0 with one solution or a perfect second)."""
+    return sols[0][1] / sols[1][1] if len(sols) > 1 and sols[1][1] > 0.0 else 0.0
+
+
+def _single_tag_is_clear(
+    sols: list[tuple[npt.NDArray[np.float64], float]], cfg: PoseEstimatorConfig
+) -> bool:
+    """Whether one tag's IPPE solutions (best first) pick its pose beyond doubt."""
+    return (
+        sols[0][1] <= cfg.max_single_tag_reprojection_px
+        and _ambiguity(sols) <= cfg.max_single_tag_ambiguity
+    )
+
+
 def estimate_tag_pose(
     observation: TagObservation, size_m: float, camera: CameraModel
 ) -> TagPoseEstimate:
@@ -128,8 +168,7 @@ def estimate_tag_pose(
     sols = _ippe_solutions(observation.corners_px, size_m, camera)
     if not sols:
         raise InvalidInput(f"tag {observation.tag_id}: IPPE found no pose for its corners")
-    ambiguity = sols[0][1] / sols[1][1] if len(sols) > 1 and sols[1][1] > 0.0 else 0.0
-    return TagPoseEstimate(observation.tag_id, sols[0][0], sols[0][1], ambiguity)
+    return TagPoseEstimate(observation.tag_id, sols[0][0], sols[0][1], _ambiguity(sols))
 
 
 def _per_tag_rms(
@@ -200,7 +239,8 @@ def estimate_object_pose(
         config: Thresholds; defaults if None.
 
     Returns:
-        The pose, or None when none of the object's tags is seen or none agrees.
+        The pose, or None when none of the object's tags is seen or none agrees, or when it
+        rests on one tag that does not pick it beyond doubt (see the module docstring).
     """
     cfg = config if config is not None else PoseEstimatorConfig()
     by_id = {p.tag_id: p for p in placements}
@@ -212,10 +252,11 @@ def estimate_object_pose(
         return None
     obj_pts = np.concatenate([by_id[o.tag_id].corners_in_object() for o in seen])  # (4k, 3)
     img_pts = np.concatenate([o.corners_px for o in seen])  # (4k, 2)
+    ippe = [_ippe_solutions(o.corners_px, by_id[o.tag_id].size_m, camera) for o in seen]
     proposals = [
         T_cam_tag @ invert(by_id[o.tag_id].T_object_tag)
-        for o in seen
-        for T_cam_tag, _ in _ippe_solutions(o.corners_px, by_id[o.tag_id].size_m, camera)
+        for o, sols in zip(seen, ippe, strict=True)
+        for T_cam_tag, _ in sols
     ]
     if not proposals:
         return None
@@ -240,6 +281,8 @@ def estimate_object_pose(
             break
         inliers = new_inliers
     if not inliers.any():
+        return None
+    if inliers.sum() == 1 and not _single_tag_is_clear(ippe[int(np.argmax(inliers))], cfg):
         return None
     used = tuple(o.tag_id for o, ok in zip(seen, inliers, strict=True) if ok)
     rejected = tuple(o.tag_id for o, ok in zip(seen, inliers, strict=True) if not ok)
