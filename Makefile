@@ -30,11 +30,13 @@ demo: setup
 bench: setup
 	$(PY) bench/bus.py
 	$(PY) bench/controller.py
+	$(PY) bench/controller_humanoid.py
 	$(PY) bench/vision.py
 	$(PY) bench/sim.py
 	$(PY) bench/talos_sim.py
 	$(PY) bench/plan.py
 	$(PY) bench/balance.py
+	$(PY) bench/plan_box_flip.py
 	$(PY) bench/replay.py
 
 lint: setup
