@@ -28,8 +28,11 @@ GRIPPERS: Final = {
 }
 
 
-def apply_gripper(world: BoxFlipWorld, command: GripperCommand, now_ns: int) -> Event:
-    """Close or open a gripper in `world` now; the event that reports it."""
+def apply_gripper(world: BoxFlipWorld, command: GripperCommand, now_ns: int) -> Event | None:
+    """Close or open a gripper in `world` now; the event that reports it (None for the
+    controller's per-tick "nothing to do" message, an empty gripper name)."""
+    if not command.gripper:
+        return None
     link = GRIPPERS.get(command.gripper)
     if link is None:
         return _event(

@@ -141,11 +141,18 @@ class SimComponent:
         if self.box_flip:
             outputs["sim/root_estimate"] = (RootEstimate,)
             outputs["sim/humanoid_truth"] = (HumanoidTruth,)
+        # A humanoid's controller sends a gripper message every tick (barrier, like the
+        # command); Tiago's sends none (the drill is held rigidly), so it is not waited for.
+        gripper = (
+            InputSpec("barrier", self.period_ns, self.period_ns)
+            if self.box_flip
+            else InputSpec("async", 0, self.period_ns)
+        )
         self.spec = ComponentSpec(
             name="sim",
             inputs={
                 "controller/command": InputSpec("barrier", self.period_ns, self.period_ns),
-                "controller/gripper": InputSpec("async", 0, self.period_ns),  # with the command
+                "controller/gripper": gripper,
             },
             outputs=outputs,
             period_ns=self.period_ns,
@@ -225,9 +232,8 @@ class SimComponent:
         """The box-flip tick: gripper commands act on the world at tick k-1 (before command(k-1)
         is integrated, as the controller saw it), then as Tiago's."""
         commands = [m for m in inbox if isinstance(m, JointCommand)]
-        outputs: list[Message] = [
-            apply_gripper(world, m, now_ns) for m in inbox if isinstance(m, GripperCommand)
-        ]
+        events = (apply_gripper(world, m, now_ns) for m in inbox if isinstance(m, GripperCommand))
+        outputs: list[Message] = [e for e in events if e is not None]
         contacts: tuple[ToolContact, ...] = ()
         if state.tick > 0:
             check = check_command(

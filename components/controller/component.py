@@ -160,6 +160,9 @@ class ControllerComponent:
         grippers: list[Message] = []
         if self.targets.acts_grippers:  # on leaving the part of the previous tick
             state, grippers = self._grippers(state, activation, now_ns)
+            # One gripper message every tick (an empty gripper name: nothing to do), so the
+            # simulator waits for it like for the joint command (DESIGN §4.3 barrier rule).
+            grippers = grippers or [GripperCommand(header=stamp(now_ns), gripper="", close=False)]
         if joint_state is not None:
             state = replace(state, joint_names=joint_state.names)
         q, problem = None, "no joint state"

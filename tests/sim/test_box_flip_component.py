@@ -63,9 +63,9 @@ class Run:
                 header = Header(stamp_ns=(k - 1) * P, seq=k - 1, source="controller")
                 zero = JointCommand(header=header, names=names, velocities_rad_s=(0.0,) * 32)
                 buffer.add("controller/command", zero)
-                gripper = _gripper(k - 1)
-                if gripper is not None:
-                    buffer.add("controller/gripper", gripper)
+                # one gripper message per tick, as the controller sends ("": nothing to do)
+                idle = GripperCommand(header=header, gripper="", close=False)
+                buffer.add("controller/gripper", _gripper(k - 1) or idle)
             assert buffer.waiting_for(k * P) == []
             result = stepper.run(state, buffer.take(k * P), k * P)
             state = result.state

@@ -241,7 +241,9 @@ def _gripper_run(component, parts, activations):
         if k == 0:
             inbox.append(_seen(component, q, T_box, 0))
         state, out = component.step(state, inbox, now)
-        commands += [(k, m) for m in out if isinstance(m, GripperCommand)]
+        grippers = [m for m in out if isinstance(m, GripperCommand)]
+        assert grippers, f"tick {k}: no gripper message (the simulator waits for one per tick)"
+        commands += [(k, m) for m in grippers if m.gripper]  # "": nothing to do this tick
     return commands
 
 
