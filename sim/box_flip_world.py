@@ -37,9 +37,10 @@ from sim import groups
 from sim.assets import new_asset_folder
 from sim.attachment import Attachment, attach, detach, grasp_error, within_grasp_tolerance
 from sim.base import PlanarPose
-from sim.camera import capture_rgb, set_camera_shader
+from sim.camera import set_camera_shader
 from sim.errors import SimError
 from sim.ground_truth import ToolContact, strongest_contacts, tool_contacts
+from sim.head_camera import HeadCameraWorld
 from sim.humanoid import StandingScene, build_standing_scene, standing_root_pose, tilt_angle
 from sim.poses import from_sapien, planar_matrix, to_sapien
 from sim.scene import add_tag_visuals
@@ -95,7 +96,7 @@ def _build_box(
     return entity
 
 
-class BoxFlipWorld:
+class BoxFlipWorld(HeadCameraWorld):
     """One simulated run of a box-flip scenario with a seed; time advances only by `step`."""
 
     def __init__(
@@ -318,24 +319,6 @@ class BoxFlipWorld:
         v, w = self.root_velocity_estimate()
         yaw = self.odometry().yaw_rad
         return float(math.cos(yaw) * v[0] + math.sin(yaw) * v[1]), float(w[2])
-
-    def reported_intrinsics(self) -> tuple[float, float, float, float]:
-        """(fx, fy, cx, cy) the camera reports, OpenCV convention, pixels."""
-        return self.faults.reported_intrinsics
-
-    def frame_index(self) -> int:
-        """Index of the camera frame at the current time (frames at multiples of the period)."""
-        return self.time_ns // self.scenario.camera.period_ns
-
-    def camera_due(self) -> bool:
-        """Whether a camera frame is taken at the current time."""
-        return self.time_ns % self.scenario.camera.period_ns == 0
-
-    def render_true(self) -> npt.NDArray[np.uint8]:
-        """The head camera image without image faults, (h, w, 3) uint8 RGB."""
-        if self.camera is None:
-            raise SimError("the world was built with render=False")
-        return capture_rgb(self.scene, self.camera)
 
     def capture(self) -> npt.NDArray[np.uint8] | None:
         """The head camera image with its noise (None when the frame is dropped)."""

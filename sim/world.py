@@ -17,9 +17,10 @@ from components.scenario import Scenario
 from sim import faults as fault_lib
 from sim.assets import new_asset_folder
 from sim.base import DiffDriveLimits, PlanarPose, clip_command, integrate_unicycle, wrap_angle
-from sim.camera import capture_rgb, mount_head_camera, set_camera_shader
+from sim.camera import mount_head_camera, set_camera_shader
 from sim.errors import SimError
 from sim.ground_truth import ToolContact, strongest_contacts, tool_contacts
+from sim.head_camera import HeadCameraWorld
 from sim.poses import from_sapien, planar_matrix
 from sim.robot import SimRobot
 from sim.scene import build_obstacles, build_part, create_scene
@@ -29,7 +30,7 @@ def _is_prismatic(shortname: str) -> bool:
     return shortname.startswith("JointModelP") and not shortname.startswith("JointModelPlanar")
 
 
-class World:
+class World(HeadCameraWorld):
     """One simulated run of a scenario with a seed.
 
     Time advances only through `step` (one physics step) and `step_tick` (one control tick);
@@ -161,24 +162,6 @@ class World:
         dx, dy, dyaw = self.faults.base_offset
         b = self._base
         return PlanarPose(b.x_m + dx, b.y_m + dy, wrap_angle(b.yaw_rad + dyaw))
-
-    def reported_intrinsics(self) -> tuple[float, float, float, float]:
-        """(fx, fy, cx, cy) the camera reports, OpenCV convention, pixels."""
-        return self.faults.reported_intrinsics
-
-    def frame_index(self) -> int:
-        """Index of the camera frame at the current time (frames at multiples of the period)."""
-        return self.time_ns // self.scenario.camera.period_ns
-
-    def camera_due(self) -> bool:
-        """Whether a camera frame is taken at the current time."""
-        return self.time_ns % self.scenario.camera.period_ns == 0
-
-    def render_true(self) -> npt.NDArray[np.uint8]:
-        """The head camera image without image faults, (h, w, 3) uint8 RGB."""
-        if self.camera is None:
-            raise SimError("the world was built with render=False")
-        return capture_rgb(self.scene, self.camera)
 
     def capture(self) -> npt.NDArray[np.uint8] | None:
         """The head camera image with its faults (None when the frame is dropped)."""
