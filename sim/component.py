@@ -200,61 +200,62 @@ class SimComponent:
     ) -> tuple[SimState, list[Message]]:
         """Integrate command(k-1) over one tick (none at tick 0), publish state(k)."""
         world = self._check_order(state, now_ns)
-        if isinstance(world, BoxFlipWorld):
-            return self._step_box_flip(world, state, inbox, now_ns)
-        commands = [m for m in inbox if isinstance(m, JointCommand)]
-        outputs: list[Message] = [
-            _gripper_event(m, now_ns) for m in inbox if isinstance(m, GripperCommand)
-        ]
+        grippers = [m for m in inbox if isinstance(m, GripperCommand)]
+        outputs = self._gripper_events(world, grippers, now_ns)
         contacts: tuple[ToolContact, ...] = ()
         if state.tick > 0:
+            commands = [m for m in inbox if isinstance(m, JointCommand)]
             check = check_command(
                 commands[-1] if commands else None,
                 tuple(world.robot.joint_names),
                 tuple(float(v) for v in world.robot.velocity_limit),
-                world.base_limits,
+                NO_BASE if isinstance(world, BoxFlipWorld) else world.base_limits,
             )
             state, events = _account(state, check, now_ns)
             outputs += events
-            world.command(check.velocities, check.base_linear_m_s, check.base_angular_rad_s)
+            if isinstance(world, BoxFlipWorld):
+                world.command(check.velocities)
+            else:
+                world.command(check.velocities, check.base_linear_m_s, check.base_angular_rad_s)
             contacts = world.step_tick(collect_contacts=True)
         self._world_tick += 1
-        outputs.append(bus_messages.joint_state(world, now_ns))
-        if state.tick % self.config.publish_ground_truth_every == 0:
-            outputs.append(bus_messages.ground_truth(world, contacts, now_ns))
-        if state.tick == 0:
-            outputs.append(bus_messages.sampled_faults(world, now_ns))
+        outputs += self._tick_messages(world, state.tick, contacts, now_ns)
         return self._finish(world, state, outputs, now_ns)
 
-    def _step_box_flip(
-        self, world: BoxFlipWorld, state: SimState, inbox: Sequence[Message], now_ns: int
-    ) -> tuple[SimState, list[Message]]:
-        """The box-flip tick: gripper commands act on the world at tick k-1 (before command(k-1)
-        is integrated, as the controller saw it), then as Tiago's."""
-        commands = [m for m in inbox if isinstance(m, JointCommand)]
-        events = (apply_gripper(world, m, now_ns) for m in inbox if isinstance(m, GripperCommand))
-        outputs: list[Message] = [e for e in events if e is not None]
-        contacts: tuple[ToolContact, ...] = ()
-        if state.tick > 0:
-            check = check_command(
-                commands[-1] if commands else None,
-                tuple(world.robot.joint_names),
-                tuple(float(v) for v in world.robot.velocity_limit),
-                NO_BASE,
-            )
-            state, events = _account(state, check, now_ns)
-            outputs += events
-            world.command(check.velocities)
-            contacts = world.step_tick(collect_contacts=True)
-        self._world_tick += 1
-        outputs.append(bus_messages.joint_state(world, now_ns))
-        outputs.append(box_flip_messages.root_estimate(world, now_ns))
-        if state.tick % self.config.publish_ground_truth_every == 0:
-            outputs.append(box_flip_messages.ground_truth(world, contacts, now_ns))
-            outputs.append(box_flip_messages.humanoid_truth(world, now_ns))
-        if state.tick == 0:
-            outputs.append(box_flip_messages.sampled_faults(world, now_ns))
-        return self._finish(world, state, outputs, now_ns)
+    @staticmethod
+    def _gripper_events(
+        world: World | BoxFlipWorld, commands: Sequence[GripperCommand], now_ns: int
+    ) -> list[Message]:
+        """Box flip: gripper commands act on the world at tick k-1, before command(k-1) is
+        integrated (as the controller saw it). Tiago holds the drill rigidly: an event."""
+        if not isinstance(world, BoxFlipWorld):
+            return [_gripper_event(m, now_ns) for m in commands]
+        events = (apply_gripper(world, m, now_ns) for m in commands)
+        return [e for e in events if e is not None]
+
+    def _tick_messages(
+        self,
+        world: World | BoxFlipWorld,
+        tick: int,
+        contacts: tuple[ToolContact, ...],
+        now_ns: int,
+    ) -> list[Message]:
+        """State every tick, ground truth every n-th, the sampled faults at tick 0."""
+        truth_due = tick % self.config.publish_ground_truth_every == 0
+        out: list[Message] = [bus_messages.joint_state(world, now_ns)]
+        if isinstance(world, BoxFlipWorld):
+            out.append(box_flip_messages.root_estimate(world, now_ns))
+            if truth_due:
+                out.append(box_flip_messages.ground_truth(world, contacts, now_ns))
+                out.append(box_flip_messages.humanoid_truth(world, now_ns))
+            if tick == 0:
+                out.append(box_flip_messages.sampled_faults(world, now_ns))
+            return out
+        if truth_due:
+            out.append(bus_messages.ground_truth(world, contacts, now_ns))
+        if tick == 0:
+            out.append(bus_messages.sampled_faults(world, now_ns))
+        return out
 
     def _finish(
         self,
