@@ -15,6 +15,7 @@ import sapien
 
 from components.robot_model import RobotModel
 from sim.errors import SimError
+from sim.poses import from_sapien
 
 
 def clip_velocity_command(
@@ -126,3 +127,31 @@ class JointDrives:
     def velocities(self) -> npt.NDArray[np.float64]:
         """True joint velocities, spec order (rad/s or m/s)."""
         return np.asarray(self.articulation.get_qvel(), dtype=np.float64)[self.to_sapien]
+
+
+class DrivenArticulation:
+    """Mixin of a robot with `drives` (`JointDrives`) and `links` (name -> link): the joint
+    and link accessors Tiago's and Talos' simulated robots share."""
+
+    drives: JointDrives
+    links: dict[str, sapien.physx.PhysxArticulationLinkComponent]
+
+    def advance(self, dt_s: float) -> None:
+        """Integrate the command into the drive targets for one physics step of `dt_s`."""
+        self.drives.advance(dt_s)
+
+    def joint_positions(self) -> npt.NDArray[np.float64]:
+        """True joint positions, spec order (rad or m)."""
+        return self.drives.positions()
+
+    def joint_velocities(self) -> npt.NDArray[np.float64]:
+        """True joint velocities, spec order (rad/s or m/s)."""
+        return self.drives.velocities()
+
+    def drive_targets(self) -> npt.NDArray[np.float64]:
+        """Current drive targets, spec order."""
+        return self.drives.target.copy()
+
+    def link_pose(self, name: str) -> npt.NDArray[np.float64]:
+        """World pose of a link, 4x4 (KeyError if absent)."""
+        return from_sapien(self.links[name].entity_pose)

@@ -34,7 +34,7 @@ from components.robot_model import (
 from components.scenario import CameraSettings
 from sim import groups
 from sim.camera import mount_head_camera
-from sim.drive_targets import JointDrives
+from sim.drive_targets import DrivenArticulation, JointDrives
 from sim.errors import SimError
 from sim.poses import from_sapien, to_sapien
 from sim.scene import create_scene
@@ -120,7 +120,7 @@ def _load_articulation(
     return articulation
 
 
-class Humanoid:
+class Humanoid(DrivenArticulation):
     """The free-floating humanoid articulation and its drives (state lives in PhysX)."""
 
     def __init__(
@@ -163,29 +163,9 @@ class Humanoid:
         """Set the commanded joint velocities (spec order, rad/s; clipped to the limits)."""
         self.drives.command(joint_velocities)
 
-    def advance(self, dt_s: float) -> None:
-        """Integrate the command into the drive targets for one physics step of `dt_s`."""
-        self.drives.advance(dt_s)
-
-    def joint_positions(self) -> npt.NDArray[np.float64]:
-        """True joint positions, spec order (rad)."""
-        return self.drives.positions()
-
-    def joint_velocities(self) -> npt.NDArray[np.float64]:
-        """True joint velocities, spec order (rad/s)."""
-        return self.drives.velocities()
-
-    def drive_targets(self) -> npt.NDArray[np.float64]:
-        """Current drive targets, spec order."""
-        return self.drives.target.copy()
-
     def root_pose(self) -> npt.NDArray[np.float64]:
         """True world pose of the root link (the free-flyer's frame), 4x4."""
         return from_sapien(self.articulation.get_root_pose())
-
-    def link_pose(self, name: str) -> npt.NDArray[np.float64]:
-        """World pose of a link, 4x4 (KeyError if absent)."""
-        return from_sapien(self.links[name].entity_pose)
 
 
 @dataclass

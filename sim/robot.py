@@ -19,9 +19,9 @@ import sapien
 from components.robot_model import RobotModel
 from components.scenario import Tool
 from sim import groups
-from sim.drive_targets import JointDrives
+from sim.drive_targets import DrivenArticulation, JointDrives
 from sim.errors import SimError
-from sim.poses import from_sapien, planar_sapien, to_sapien
+from sim.poses import planar_sapien, to_sapien
 from sim.tags import write_tag_mesh
 
 ARM_DRIVE = (2.0e4, 4.0e2)  # stiffness N m/rad, damping N m s/rad
@@ -78,7 +78,7 @@ def _z_to_x(offset_z_m: float) -> npt.NDArray[np.float64]:
     return T
 
 
-class SimRobot:
+class SimRobot(DrivenArticulation):
     """The robot articulation and its drives (mutable simulation state lives in PhysX)."""
 
     def __init__(
@@ -127,26 +127,6 @@ class SimRobot:
         """Set the commanded joint velocities (spec order, rad/s or m/s; clipped to limits)."""
         self.drives.command(velocity)
 
-    def advance(self, dt_s: float) -> None:
-        """Integrate the command into the drive targets for one physics step of `dt_s`."""
-        self.drives.advance(dt_s)
-
-    def joint_positions(self) -> npt.NDArray[np.float64]:
-        """True joint positions, spec order (rad or m)."""
-        return self.drives.positions()
-
-    def joint_velocities(self) -> npt.NDArray[np.float64]:
-        """True joint velocities, spec order (rad/s or m/s)."""
-        return self.drives.velocities()
-
-    def drive_targets(self) -> npt.NDArray[np.float64]:
-        """Current drive targets, spec order."""
-        return self.drives.target.copy()
-
     def set_base_pose(self, x_m: float, y_m: float, yaw_rad: float) -> None:
         """Place the (kinematic) root at a planar pose."""
         self.articulation.set_root_pose(planar_sapien(x_m, y_m, yaw_rad))
-
-    def link_pose(self, name: str) -> npt.NDArray[np.float64]:
-        """World pose of a link, 4x4 (KeyError if absent)."""
-        return from_sapien(self.links[name].entity_pose)
