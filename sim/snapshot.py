@@ -11,6 +11,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import numpy.typing as npt
+import sapien
 
 from components.scenario import Scenario
 from components.scenario.task import BoxFlipTask
@@ -49,13 +50,21 @@ def render_snapshot(
         world.step()
         eye, target = overview_eye(scenario)
         overview = add_free_camera(world.scene, eye, target, 640, 480, 55.0)
-        head = world.capture()
-        if head is None:
-            head = world.render_true()
-        head = cv2.resize(head, (640, 480))
-        return np.concatenate([head, capture_rgb(world.scene, overview)], axis=1)
+        return _side_by_side(world, overview)
     finally:
         world.close()
+
+
+def _side_by_side(
+    world: World | BoxFlipWorld, overview: sapien.render.RenderCameraComponent
+) -> npt.NDArray[np.uint8]:
+    """The head image (with its faults; fault-free if the frame is dropped) beside the
+    overview, both 640x480."""
+    head = world.capture()
+    if head is None:
+        head = world.render_true()
+    head = cv2.resize(head, (640, 480))
+    return np.concatenate([head, capture_rgb(world.scene, overview)], axis=1)
 
 
 def _render_box_flip(
@@ -72,11 +81,7 @@ def _render_box_flip(
         overview = add_free_camera(
             world.scene, target + np.array([0.9, -2.4, 0.9]), target, 640, 480, 55.0
         )
-        head = world.capture()
-        if head is None:
-            head = world.render_true()
-        head = cv2.resize(head, (640, 480))
-        return np.concatenate([head, capture_rgb(world.scene, overview)], axis=1)
+        return _side_by_side(world, overview)
     finally:
         world.close()
 
