@@ -16,12 +16,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from bus_schemas import FsmState, decode
+from bus_schemas import FsmState, Plan, decode
 from components.scenario import load_scenario
 from orchestrator.evaluation import evaluate_recording, format_table
 from orchestrator.graph import DEFAULT_GRAPH, LaunchGraph, ProcessEntry, load_graph
 from orchestrator.launcher import Launcher, RunPlan
 from orchestrator.overrides import merge, parse_sets, substitute_scenario
+from orchestrator.progress import ProgressBar
 from orchestrator.run_ids import new_run_dir
 
 FINAL_STATES = ("done", "failed", "aborted")
@@ -52,7 +53,7 @@ class RunWatch:
     finished: threading.Event = field(default_factory=threading.Event)
     dead: list[str] = field(default_factory=list)
     stalled: str = ""
-    last_print: float = 0.0
+    progress: ProgressBar = field(default_factory=lambda: ProgressBar(sys.stderr))
     last_progress: float = field(default_factory=time.monotonic)
     last_tick_ns: dict[str, int] = field(default_factory=dict)
 
@@ -77,15 +78,14 @@ class RunWatch:
         if not isinstance(msg, FsmState):
             return
         self.state, self.part = msg.state, msg.part_index
-        now = time.monotonic()
-        if msg.transition or now - self.last_print > 0.5:
-            self.last_print = now
-            sys.stderr.write(f"\r[{msg.header.stamp_ns / 1e9:7.2f} s sim] {msg.state:24}")
-            if msg.transition:
-                sys.stderr.write(f"  {msg.transition}: {msg.reason}\n")
-            sys.stderr.flush()
+        self.progress.on_state(msg, time.monotonic())
         if msg.state in FINAL_STATES:
             self.finished.set()
+
+    def on_plan(self, topic: str, payload: bytes) -> None:
+        msg = decode(payload, key=topic)
+        if isinstance(msg, Plan):
+            self.progress.on_plan(msg.parts)
 
     def on_death(self, component: str) -> None:
         self.dead.append(component)
@@ -144,6 +144,7 @@ def launch(opts: LaunchOptions, on_started: Callable[[Launcher], None] | None = 
         launcher.start_infrastructure()
         assert launcher.bus is not None
         launcher.bus.subscribe("fsm/state", watch.on_state)
+        launcher.bus.subscribe("planner/plan", watch.on_plan)
         launcher.bus.subscribe("*/step_trace", watch.on_trace)
         launcher.start_components()
         print(f"run {run_id}: all components alive, planning...", file=sys.stderr)
@@ -169,7 +170,7 @@ def _wait(watch: RunWatch, opts: LaunchOptions, started: float) -> str:
 
 
 def _report(opts, scenario, launcher, watch, outcome, wall, out) -> int:  # type: ignore[no-untyped-def]
-    sys.stderr.write("\n")
+    watch.progress.close()
     evaluation = evaluate_recording(launcher.recording, scenario)
     if watch.dead:
         evaluation.success = False
