@@ -17,10 +17,9 @@ BAR_WIDTH = 24
 
 def part_label(part: PlanPart) -> str:
     """What a part does, e.g. ``approach h2`` or ``place box on table``."""
-    subject = part.handle or part.object
-    if part.surface:
-        return f"{part.kind} {subject} on {part.surface}".replace("  ", " ")
-    return f"{part.kind} {subject}".rstrip()
+    if part.kind == "place" and part.surface:
+        return f"place {part.object or part.handle} on {part.surface}"
+    return f"{part.kind} {part.handle or part.object}".rstrip()
 
 
 def progress_line(parts: Sequence[PlanPart], state: FsmState) -> str:

@@ -40,6 +40,7 @@ class Attachment:
         T_link_object: Relative pose at attachment time, 4x4.
         joints: The weld's D6 joints (components of `obj`).
         saved_groups: The object's shapes' own collision groups.
+        anchors: The weld points in the object frame, 4x4 each (one per joint).
     """
 
     obj: sapien.Entity
@@ -47,6 +48,16 @@ class Attachment:
     T_link_object: npt.NDArray[np.float64]
     joints: list[sapien.physx.PhysxDriveComponent]
     saved_groups: list[list[int]]
+    anchors: list[npt.NDArray[np.float64]]
+
+    def slide(self, delta_link_m: npt.ArrayLike) -> None:
+        """Move the held object by `delta_link_m` (link frame, m) in the grip: the weld's
+        anchors on the link move, so PhysX pulls the object there on the next steps (a slow
+        slip; a step of many millimetres would be a jolt)."""
+        self.T_link_object = self.T_link_object.copy()
+        self.T_link_object[:3, 3] += np.asarray(delta_link_m, dtype=np.float64)
+        for joint, T_obj_anchor in zip(self.joints, self.anchors, strict=True):
+            joint.set_pose_in_parent(to_sapien(self.T_link_object @ T_obj_anchor))
 
     def relative_pose(self) -> npt.NDArray[np.float64]:
         """The object's current pose in the link frame, 4x4 (stays `T_link_object` while held)."""
@@ -80,10 +91,11 @@ def attach(
     T_obj = from_sapien(obj.pose)
     T_link_obj = np.linalg.inv(T_link) @ T_obj
     centre = from_sapien(body.cmass_local_pose)[:3, 3]
-    joints = []
+    joints, anchors = [], []
     for offset in (np.zeros(3), ANCHOR_SPREAD_M * np.eye(3)[0], ANCHOR_SPREAD_M * np.eye(3)[1]):
         T_obj_anchor = np.eye(4)
         T_obj_anchor[:3, 3] = centre + offset
+        anchors.append(T_obj_anchor)
         joint = sapien.physx.PhysxDriveComponent(body)
         joint.set_parent(link)
         joint.set_pose_in_parent(to_sapien(T_link_obj @ T_obj_anchor))
@@ -95,7 +107,7 @@ def attach(
     saved = [list(shape.get_collision_groups()) for shape in body.collision_shapes]
     for shape in body.collision_shapes:
         shape.set_collision_groups(list(held_groups or groups.HELD_GROUPS))
-    return Attachment(obj, link, T_link_obj, joints, saved)
+    return Attachment(obj, link, T_link_obj, joints, saved, anchors)
 
 
 def detach(attachment: Attachment) -> None:

@@ -6,13 +6,12 @@ the box lies on it where the scenario puts it relative to the nominal table (so 
 the table: the task's goal is in the table frame). The box is a dynamic rigid body with the
 scenario's mass. A grasp is the rigid attachment of `sim/attachment.py`, made only when the
 gripper's grasp frame is within the handle's tolerance; the `object_slip` offset is applied by
-moving the box in the gripper at that moment.
+moving the box in the gripper at that moment, and while it is held the box slides slowly in
+the grip (`drift_m_s` along the sampled `drift_direction`, handle frame) every control tick.
 
 The robot's sensors: encoders with their offsets, and a root estimate (what a humanoid's
 state estimator reports) = the true root pose seen from a world frame that is off by the
 sampled `base_localisation` offset (x, y, yaw about the start position), like Tiago's odometry.
-
-Not simulated yet: the slip's slow drift while held (`drift_direction` is sampled).
 """
 
 from __future__ import annotations
@@ -48,6 +47,7 @@ from sim.scene import add_tag_visuals
 # A closing gripper centres a slightly turned handle between its fingers up to about this
 # angle (the fingers' chamfers); beyond it the grasp is refused like one out of `clearance_m`.
 GRASP_ANGLE_TOLERANCE_RAD: Final = math.radians(5.0)
+TABLE_CLEARANCE_M: Final = 0.0005  # a slipped box's lowest corner above the table's top
 
 
 def _material(rgb: tuple[float, float, float]) -> sapien.render.RenderMaterial:
@@ -64,6 +64,36 @@ def surface_pose_with_offset(
     T[:3, :3] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]) @ T[:3, :3]
     T[:3, 3] += (dx, dy, 0.0)
     return T
+
+
+def raised_above_surface(
+    T_world_box: npt.NDArray[np.float64],
+    box_size_m: tuple[float, float, float],
+    T_world_surface: npt.NDArray[np.float64],
+    surface_size_m: tuple[float, float, float],
+) -> npt.NDArray[np.float64]:
+    """A box pose raised (if needed) so that no corner over the table is below its top.
+
+    The grasp-time slip moves a box that still lies on the table: a slip down or a turn
+    would put it into the table, and PhysX would push the welded box (and the robot) out at
+    once (measured, seed 4: the robot fell). The table stops the box instead; the offset it
+    ends with in the hand is in `sim/humanoid_truth` (`T_gripper_object`). The table's top is
+    level (its pose fault is a yaw), so raising is a vertical shift.
+    """
+    half = np.array(box_size_m) / 2.0
+    signs = np.array([(x, y, z) for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    corners = (T_world_box[:3, :3] @ (signs * half).T).T + T_world_box[:3, 3]
+    T_surface_world = np.linalg.inv(T_world_surface)
+    local = (T_surface_world[:3, :3] @ corners.T).T + T_surface_world[:3, 3]
+    over = np.all(np.abs(local[:, :2]) <= np.array(surface_size_m[:2]) / 2.0, axis=1)
+    if not over.any():
+        return T_world_box
+    depth = surface_size_m[2] / 2.0 - float(local[over, 2].min())
+    if depth <= 0.0:
+        return T_world_box
+    raised = np.array(T_world_box, dtype=np.float64)
+    raised[2, 3] += depth + TABLE_CLEARANCE_M
+    return raised
 
 
 def _build_table(
@@ -198,10 +228,22 @@ class BoxFlipWorld(HeadCameraWorld):
             standing robot's sole contacts make PhysX's list long (~0.2 ms per read), and a
             box resting or held has no short impacts to catch.
         """
+        self._slip_drift()
         self.step(self.scenario.timing.steps_per_tick)
         if not collect_contacts:
             return ()
         return strongest_contacts([tool_contacts(self.scene, self.task.box.name, self.dt_s)])
+
+    def _slip_drift(self) -> None:
+        """One tick of the held box's slow slide in the grip (the `object_slip` drift)."""
+        slip = self.scenario.faults.object_slip
+        if self.held is None or self.held_handle is None or not slip.enabled:
+            return
+        tick_s = self.scenario.timing.steps_per_tick * self.dt_s
+        T_box_handle = self.task.box.handle(self.held_handle).pose.matrix()
+        R_link_handle = (self.held.T_link_object @ T_box_handle)[:3, :3]
+        along = np.array(self.box_faults.drift_direction) * slip.drift_m_s * tick_s
+        self.held.slide(R_link_handle @ along)
 
     # ---- the gripper ------------------------------------------------------------------
     def close_gripper(
@@ -238,7 +280,12 @@ class BoxFlipWorld(HeadCameraWorld):
         T_grasp_handle = (
             np.linalg.inv(T_world_grasp) @ T_world_handle @ np.array(self.box_faults.T_slip)
         )
-        self.set_box_pose(T_world_grasp @ T_grasp_handle @ np.linalg.inv(T_box_handle))
+        T_slipped = T_world_grasp @ T_grasp_handle @ np.linalg.inv(T_box_handle)
+        self.set_box_pose(
+            raised_above_surface(
+                T_slipped, self.task.box.size_m, self.T_world_surface_true, self.task.surface.size_m
+            )
+        )
         self.held, self.held_by = attach(self.box, self.robot.links[link]), link
         self.held_handle = handle
         return True

@@ -12,8 +12,9 @@ error (x, y, yaw), and its encoders small offsets. Two consequences for the syst
 * the soles' references are their poses at that tick (in the plan's world), held: a sole
   task pulling the model's soles onto the plan's would, with encoder offsets, ask the legs
   for a motion the ground forbids (a few mm inconsistency between the two feet, squeezed by
-  stiff drives). Held where they stand, their errors start at zero and only the drift of
-  the estimate is corrected.
+  stiff drives). Held where they stand, their errors start at zero; their position errors
+  are not fed back (commands cannot slide a sole), their orientation errors are (a tipping
+  sole is put back flat): `HumanoidFrames.sole_gain` and `sole_angular_gain`.
 
 A new plan takes a new support. The support is state (encodable numbers), not a cache.
 """

@@ -83,10 +83,26 @@ class SynthesisGains:
 
 @dataclass(frozen=True)
 class HumanoidFrames:
-    """The humanoid system task: the sole frames kept on the plan and the CoM axes."""
+    """The humanoid system task: the sole frames held where they stand, and the CoM axes.
+
+    Attributes:
+        feet: Sole frames, each held by a pose task.
+        com_axes: World axes of the CoM task.
+        sole_gain: Gain on the soles' position errors (1/s). Zero by default: joint commands
+            cannot slide a sole on the ground, so a position error of the model's sole
+            (encoder offsets seen through a leaning pelvis, a millimetre slide) is not fed
+            back; fed back, the QP "corrects" it with the uncommandable root velocity and the
+            joints get commands for a motion that never happens (measured: the place servo
+            then held a steady 4 mm error, seed 1). The rows stay: sole velocity zero.
+        sole_angular_gain: Gain on the soles' orientation errors (1/s). A sole that tips
+            (the robot rocking on its toes or heels) is put back flat by the ankles: with
+            this gain at zero too, seed 3 rocked at ~1 Hz while placing (sole pitch ±6°).
+    """
 
     feet: tuple[str, ...] = ("left_sole_link", "right_sole_link")
     com_axes: tuple[int, ...] = (0, 1, 2)
+    sole_gain: float = 0.0
+    sole_angular_gain: float = 2.0
 
 
 def build_controller(
@@ -158,7 +174,14 @@ def _system_tasks(
         return (BaseTrajectoryTask(robot, gain=gains.system, lateral_gain=gains.base_lateral),)
     if robot.spec.base == "free_flyer":
         feet = tuple(
-            FramePoseTask(robot, f"foot_{name}", name, gain=gains.system) for name in humanoid.feet
+            FramePoseTask(
+                robot,
+                f"foot_{name}",
+                name,
+                gain=humanoid.sole_gain,
+                angular_gain=humanoid.sole_angular_gain,
+            )
+            for name in humanoid.feet
         )
         return (*feet, ComTask(robot, axes=humanoid.com_axes, gain=gains.system))
     return ()

@@ -13,7 +13,7 @@ import pytest
 from components.robot_model import RobotModel, build_robot_model
 from components.scenario import Faults, Scenario, load_scenario
 from sim.attachment import grasp_error
-from sim.box_flip_world import GRASP_ANGLE_TOLERANCE_RAD, BoxFlipWorld
+from sim.box_flip_world import GRASP_ANGLE_TOLERANCE_RAD, BoxFlipWorld, raised_above_surface
 from sim.faults import sample_box_flip_faults
 from sim.tags import tag_dictionary
 
@@ -146,3 +146,57 @@ def test_held_box_follows_the_gripper_with_the_slip(box_flip: Scenario, talos: R
     world.step(200)
     assert z_held - world.T_world_box()[2, 3] > 0.03  # released: it drops (onto the table)
     world.close()
+
+
+def test_held_box_drifts_slowly_along_the_sampled_direction(
+    box_flip: Scenario, talos: RobotModel
+) -> None:
+    world = _world(box_flip, talos, seed=5)
+    slip = box_flip.faults.object_slip
+    assert slip.drift_m_s > 0.0
+    _put_handle_at_gripper(world, np.eye(4))
+    assert world.close_gripper(GRIPPER, "left")
+    T_box_handle = box_flip.task.box.handle("left").pose.matrix()
+
+    def held_handle() -> np.ndarray:  # the handle in the grasp frame
+        return np.linalg.inv(world.T_world_grasp(GRIPPER)) @ world.T_world_box() @ T_box_handle
+
+    T_before = held_handle()
+    ticks = 400  # 2 s at 200 Hz
+    for _ in range(ticks):
+        world.step_tick()
+    held_s = ticks * box_flip.timing.steps_per_tick * box_flip.timing.physics_dt_s
+    T_after = held_handle()
+    # The slide is along the sampled direction of the handle frame, at the configured speed.
+    moved_in_handle = T_before[:3, :3].T @ (T_after[:3, 3] - T_before[:3, 3])
+    expected = np.array(world.box_faults.drift_direction) * slip.drift_m_s * held_s
+    assert np.linalg.norm(moved_in_handle - expected) < 0.0005
+    assert grasp_error(T_after, T_before)[1] < math.radians(0.2)  # a slide, not a turn
+    world.open_gripper()
+    T_released = world.T_world_box()
+    for _ in range(100):
+        world.step_tick()
+    assert world.held is None
+    assert np.linalg.norm(world.T_world_box()[:3, 3] - T_released[:3, 3]) > 0.03  # it drops
+    world.close()
+
+
+def test_a_slip_into_the_table_leaves_the_box_on_its_top(box_flip: Scenario) -> None:
+    surface = box_flip.task.surface
+    T_world_surface = surface.pose.matrix()
+    top_z = T_world_surface[2, 3] + surface.size_m[2] / 2.0
+    size = box_flip.task.box.size_m
+    resting = box_flip.task.box.pose.matrix()
+    sunk = resting @ _turn(0, math.radians(6.0))
+    sunk[2, 3] -= 0.008  # 8 mm down and turned: corners inside the table
+    raised = raised_above_surface(sunk, size, T_world_surface, surface.size_m)
+    half = np.array(size) / 2.0
+    signs = np.array(list(np.ndindex(2, 2, 2))) * 2 - 1
+    lowest = min((raised[:3, :3] @ (signs * half).T)[2] + raised[2, 3])
+    assert top_z <= lowest <= top_z + 0.001  # on the top, not above it
+    assert np.allclose(raised[:3, :3], sunk[:3, :3]) and np.allclose(raised[:2, 3], sunk[:2, 3])
+    lifted = resting.copy()
+    lifted[2, 3] += 0.05
+    assert np.array_equal(
+        raised_above_surface(lifted, size, T_world_surface, surface.size_m), lifted
+    )

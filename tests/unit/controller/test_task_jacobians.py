@@ -161,3 +161,25 @@ def test_following_the_plan_exactly_keeps_the_error_at_zero(factory, rng) -> Non
     np.testing.assert_allclose(terms.error, 0.0, atol=1e-12)
     # J v_ref = ė* : the plan's own velocity realises the desired error rate
     np.testing.assert_allclose(terms.jacobian @ v_ref, terms.desired_rate, atol=1e-10)
+
+
+def test_a_sole_task_with_its_own_angular_gain_splits_the_desired_rate(rng) -> None:
+    robot = talos()
+    split = FramePoseTask(robot, "sole", "left_sole_link", gain=0.0, angular_gain=2.0)
+    position_only = FramePoseTask(robot, "sole", "left_sole_link", gain=0.0)
+    orientation_only = FramePoseTask(robot, "sole", "left_sole_link", gain=2.0)
+    q_ref = random_configuration(robot, rng)
+    v_ref = random_velocity(robot, rng)
+    q = pin.integrate(robot.model, q_ref, random_velocity(robot, rng, 0.15))
+    reference = Reference(q_ref, v_ref)
+    terms = split.compute_terms(robot, q, reference)
+    assert np.linalg.norm(terms.error[3:]) > 1e-3  # the check below is not vacuous
+    np.testing.assert_allclose(
+        terms.desired_rate[:3], position_only.compute_terms(robot, q, reference).desired_rate[:3]
+    )
+    np.testing.assert_allclose(
+        terms.desired_rate[3:], orientation_only.compute_terms(robot, q, reference).desired_rate[3:]
+    )
+    np.testing.assert_array_equal(
+        terms.jacobian, position_only.compute_jacobian(robot, q, reference)
+    )
