@@ -2,8 +2,9 @@
 # Installs the system packages SAPIEN needs to render on the CPU: Mesa's lavapipe Vulkan
 # driver, which must come from Debian's bookworm-backports suite (bookworm's own Mesa is too
 # old for SAPIEN: it lacks VK_KHR_external_semaphore_fd). The backports entry is derived from
-# the system's existing Debian sources entry, so no host name is written here.
-# Idempotent: does nothing when a recent enough driver is already installed.
+# the system's existing Debian sources entry, so no host name is written here. Also Xvfb, a
+# virtual display, on which the tests open the optional SAPIEN viewer window.
+# Idempotent: does nothing when a recent enough driver and Xvfb are already installed.
 set -euo pipefail
 
 SUDO=""
@@ -15,7 +16,7 @@ mesa_ok() {
     [ -n "$v" ] && dpkg --compare-versions "$v" ge 24.3 && dpkg -s libvulkan1 >/dev/null 2>&1
 }
 
-if mesa_ok; then
+if mesa_ok && command -v Xvfb >/dev/null 2>&1; then
     exit 0
 fi
 
@@ -40,5 +41,8 @@ fi
 
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
-$SUDO apt-get install -y -qq -t "${codename}-backports" libvulkan1 mesa-vulkan-drivers >/dev/null
+if ! mesa_ok; then
+    $SUDO apt-get install -y -qq -t "${codename}-backports" libvulkan1 mesa-vulkan-drivers >/dev/null
+fi
+command -v Xvfb >/dev/null 2>&1 || $SUDO apt-get install -y -qq xvfb >/dev/null
 mesa_ok || { echo "setup: mesa-vulkan-drivers >= 24.3 did not install" >&2; exit 1; }

@@ -18,8 +18,16 @@ def display_available() -> bool:
 class SceneViewer:
     """A SAPIEN viewer window on a scene, redrawn every `every` ticks."""
 
-    def __init__(self, scene: sapien.Scene, every: int = 4) -> None:
+    def __init__(
+        self, scene: sapien.Scene, every: int = 4, resolution: tuple[int, int] = (960, 540)
+    ) -> None:
         """Open the window.
+
+        Args:
+            scene: The scene to show.
+            every: Redraw every this many ticks.
+            resolution: Window size in pixels (SAPIEN's default 1920x1080 takes seconds per
+                redraw on the CPU renderer).
 
         Raises:
             SimError: If there is no display (DISPLAY / WAYLAND_DISPLAY unset) or the
@@ -33,11 +41,12 @@ class SceneViewer:
         from sapien.utils import Viewer
 
         try:
-            self._viewer: Any = Viewer()
+            self._viewer: Any = Viewer(resolutions=resolution)
             self._viewer.set_scene(scene)
         except Exception as exc:
             raise SimError(f"cannot open the SAPIEN viewer: {exc}") from exc
         self._scene, self._every, self._count = scene, max(1, every), 0
+        self.redraws = 0
 
     def tick(self) -> None:
         """Redraw (every `every` calls); closing the window only stops the redraws."""
@@ -49,3 +58,4 @@ class SceneViewer:
             return
         self._scene.update_render()
         self._viewer.render()
+        self.redraws += 1
