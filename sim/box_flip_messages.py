@@ -126,6 +126,7 @@ def sampled_faults(world: BoxFlipWorld, now_ns: int) -> SampledFaults:
         "slip_translation_m": float(np.linalg.norm(T_slip[:3, 3])),
         "slip_rotation_rad": float(np.arccos(np.clip(cos, -1.0, 1.0))),
         "slip_drift_m_s": slip.drift_m_s if slip.enabled else 0.0,
+        "slip_drift_max_m": slip.drift_max_m if slip.enabled else 0.0,
         "slip_drift_x": b.drift_direction[0],
         "slip_drift_y": b.drift_direction[1],
         "slip_drift_z": b.drift_direction[2],

@@ -7,7 +7,8 @@ the table: the task's goal is in the table frame). The box is a dynamic rigid bo
 scenario's mass. A grasp is the rigid attachment of `sim/attachment.py`, made only when the
 gripper's grasp frame is within the handle's tolerance; the `object_slip` offset is applied by
 moving the box in the gripper at that moment, and while it is held the box slides slowly in
-the grip (`drift_m_s` along the sampled `drift_direction`, handle frame) every control tick.
+the grip (`drift_m_s` along the sampled `drift_direction`, handle frame) every control tick,
+until it has slid `drift_max_m`.
 
 The robot's sensors: encoders with their offsets, and a root estimate (what a humanoid's
 state estimator reports) = the true root pose seen from a world frame that is off by the
@@ -187,6 +188,7 @@ class BoxFlipWorld(HeadCameraWorld):
         self.held: Attachment | None = None
         self.held_by: str | None = None
         self.held_handle: str | None = None
+        self.slid_m = 0.0  # how far the held box has slid in the grip (object_slip drift)
         self.time_ns = 0
         start = PlanarPose(*scenario.robot.base_start.as_tuple())
         T_start = planar_matrix(start.x_m, start.y_m, 0.0)
@@ -239,11 +241,14 @@ class BoxFlipWorld(HeadCameraWorld):
         slip = self.scenario.faults.object_slip
         if self.held is None or self.held_handle is None or not slip.enabled:
             return
-        tick_s = self.scenario.timing.steps_per_tick * self.dt_s
+        step_m = slip.drift_m_s * self.scenario.timing.steps_per_tick * self.dt_s
+        step_m = min(step_m, slip.drift_max_m - self.slid_m)
+        if step_m <= 0.0:
+            return
         T_box_handle = self.task.box.handle(self.held_handle).pose.matrix()
         R_link_handle = (self.held.T_link_object @ T_box_handle)[:3, :3]
-        along = np.array(self.box_faults.drift_direction) * slip.drift_m_s * tick_s
-        self.held.slide(R_link_handle @ along)
+        self.held.slide(R_link_handle @ (np.array(self.box_faults.drift_direction) * step_m))
+        self.slid_m += step_m
 
     # ---- the gripper ------------------------------------------------------------------
     def close_gripper(
@@ -287,7 +292,7 @@ class BoxFlipWorld(HeadCameraWorld):
             )
         )
         self.held, self.held_by = attach(self.box, self.robot.links[link]), link
-        self.held_handle = handle
+        self.held_handle, self.slid_m = handle, 0.0
         return True
 
     def nearest_handle(

@@ -14,7 +14,7 @@ error (x, y, yaw), and its encoders small offsets. Two consequences for the syst
   for a motion the ground forbids (a few mm inconsistency between the two feet, squeezed by
   stiff drives). Held where they stand, their errors start at zero; their position errors
   are not fed back (commands cannot slide a sole), their orientation errors are (a tipping
-  sole is put back flat): `HumanoidFrames.sole_gain` and `sole_angular_gain`.
+  sole is put back flat): `HumanoidFrames.sole_gains`.
 
 A new plan takes a new support. The support is state (encodable numbers), not a cache.
 """

@@ -88,21 +88,21 @@ class HumanoidFrames:
     Attributes:
         feet: Sole frames, each held by a pose task.
         com_axes: World axes of the CoM task.
-        sole_gain: Gain on the soles' position errors (1/s). Zero by default: joint commands
-            cannot slide a sole on the ground, so a position error of the model's sole
-            (encoder offsets seen through a leaning pelvis, a millimetre slide) is not fed
-            back; fed back, the QP "corrects" it with the uncommandable root velocity and the
-            joints get commands for a motion that never happens (measured: the place servo
-            then held a steady 4 mm error, seed 1). The rows stay: sole velocity zero.
-        sole_angular_gain: Gain on the soles' orientation errors (1/s). A sole that tips
-            (the robot rocking on its toes or heels) is put back flat by the ankles: with
-            this gain at zero too, seed 3 rocked at ~1 Hz while placing (sole pitch ±6°).
+        sole_gains: Gains of the soles' error rows (1/s): x, y, z in the sole frame, then
+            its rotations. Zero on the positions: joint commands cannot slide a sole on the
+            ground, so a position error of the model's sole (encoder offsets seen through a
+            leaning pelvis, a millimetre slide) is not fed back; fed back, the QP "corrects"
+            it with the uncommandable root velocity and the joints get commands for a motion
+            that never happens (measured: the place servo then held a steady 4 mm error,
+            seed 1; with the height fed back, seed 8's approach held 4.3 mm). Those rows
+            stay (sole velocity zero). A sole that tips is put back flat by the ankles:
+            without the rotation feedback seed 3 rocked on its feet while placing (sole
+            pitch ±6°).
     """
 
     feet: tuple[str, ...] = ("left_sole_link", "right_sole_link")
     com_axes: tuple[int, ...] = (0, 1, 2)
-    sole_gain: float = 0.0
-    sole_angular_gain: float = 2.0
+    sole_gains: tuple[float, float, float, float, float, float] = (0.0, 0.0, 0.0, 2.0, 2.0, 2.0)
 
 
 def build_controller(
@@ -178,8 +178,7 @@ def _system_tasks(
                 robot,
                 f"foot_{name}",
                 name,
-                gain=humanoid.sole_gain,
-                angular_gain=humanoid.sole_angular_gain,
+                row_gains=humanoid.sole_gains,
             )
             for name in humanoid.feet
         )

@@ -122,12 +122,15 @@ class ObjectSlipFault:
         rotation_deg: Rotation at grasp time about a uniform axis, uniform in
             [-rotation_deg, rotation_deg], in degrees.
         drift_m_s: Speed of the slow slide while held, along a direction drawn once, m/s.
+        drift_max_m: Length of the slide after which the grip holds (a box sliding on for
+            the whole carry would leave the hand), metres.
     """
 
     enabled: bool = False
     translation_m: float = 0.0
     rotation_deg: float = 0.0
     drift_m_s: float = 0.0
+    drift_max_m: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -205,6 +205,7 @@ def _slip(r: TableReader | None) -> ObjectSlipFault:
         r.number("translation_m", minimum=0.0),
         r.number("rotation_deg", minimum=0.0, maximum=180.0),
         r.number("drift_m_s", 0.0, minimum=0.0),
+        r.number("drift_max_m", 0.0, minimum=0.0),
     )
     r.finish()
     return f

@@ -148,11 +148,15 @@ def test_held_box_follows_the_gripper_with_the_slip(box_flip: Scenario, talos: R
     world.close()
 
 
-def test_held_box_drifts_slowly_along_the_sampled_direction(
-    box_flip: Scenario, talos: RobotModel
+@pytest.mark.parametrize("drift_max_m", [0.01, 0.0025])
+def test_held_box_drifts_slowly_along_the_sampled_direction_up_to_its_bound(
+    box_flip: Scenario, talos: RobotModel, drift_max_m: float
 ) -> None:
-    world = _world(box_flip, talos, seed=5)
-    slip = box_flip.faults.object_slip
+    slip = dataclasses.replace(box_flip.faults.object_slip, drift_max_m=drift_max_m)
+    scenario = dataclasses.replace(
+        box_flip, faults=dataclasses.replace(box_flip.faults, object_slip=slip)
+    )
+    world = _world(scenario, talos, seed=5)
     assert slip.drift_m_s > 0.0
     _put_handle_at_gripper(world, np.eye(4))
     assert world.close_gripper(GRIPPER, "left")
@@ -162,15 +166,17 @@ def test_held_box_drifts_slowly_along_the_sampled_direction(
         return np.linalg.inv(world.T_world_grasp(GRIPPER)) @ world.T_world_box() @ T_box_handle
 
     T_before = held_handle()
-    ticks = 400  # 2 s at 200 Hz
+    ticks = 400  # 2 s at 200 Hz: 4 mm at 2 mm/s, unless the bound stops it first
     for _ in range(ticks):
         world.step_tick()
     held_s = ticks * box_flip.timing.steps_per_tick * box_flip.timing.physics_dt_s
     T_after = held_handle()
     # The slide is along the sampled direction of the handle frame, at the configured speed.
     moved_in_handle = T_before[:3, :3].T @ (T_after[:3, 3] - T_before[:3, 3])
-    expected = np.array(world.box_faults.drift_direction) * slip.drift_m_s * held_s
+    slid_m = min(slip.drift_m_s * held_s, drift_max_m)
+    expected = np.array(world.box_faults.drift_direction) * slid_m
     assert np.linalg.norm(moved_in_handle - expected) < 0.0005
+    assert world.slid_m == pytest.approx(slid_m)
     assert grasp_error(T_after, T_before)[1] < math.radians(0.2)  # a slide, not a turn
     world.open_gripper()
     T_released = world.T_world_box()

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from components.controller.errors import InvalidControllerConfig
 from components.controller.tasks.relative_pose_task import RelativePoseTask
 from components.controller.tasks.task import FloatArray, Reference, TaskTerms
@@ -12,9 +14,9 @@ class FramePoseTask(RelativePoseTask):
     """Pose T_world_frame of a robot frame, error log(T⁻¹ T*) in the frame (m, rad).
 
     For a humanoid, the feet tasks are frame pose tasks on the sole frames: their reference is
-    the planned sole placement, which stays fixed while the foot is in contact. A sole's
-    position and orientation errors may take different gains (`angular_gain`): see
-    `synthesis.HumanoidFrames`.
+    the planned sole placement, which stays fixed while the foot is in contact. Each row of
+    the error (x, y, z, then rotations, in the frame) may take its own gain (`row_gains`):
+    see `synthesis.HumanoidFrames`.
     """
 
     def __init__(
@@ -24,7 +26,7 @@ class FramePoseTask(RelativePoseTask):
         frame: str,
         *,
         gain: float = 1.0,
-        angular_gain: float | None = None,
+        row_gains: tuple[float, float, float, float, float, float] | None = None,
     ) -> None:
         """Build the task.
 
@@ -32,21 +34,23 @@ class FramePoseTask(RelativePoseTask):
             robot: Robot model.
             name: Task name.
             frame: Robot frame whose world pose is controlled.
-            gain: λ, in 1/s (of every row, or of the linear rows when `angular_gain` is set).
-            angular_gain: λ of the angular rows, in 1/s; None: `gain`.
+            gain: λ, in 1/s, of every row (when `row_gains` is None).
+            row_gains: λ of each row, in 1/s (x, y, z, rx, ry, rz in the frame).
         """
         super().__init__(robot, name, frame, gain=gain)
-        if angular_gain is not None and not (angular_gain >= 0.0 and angular_gain < float("inf")):
-            raise InvalidControllerConfig(
-                f"task {name!r}: angular gain must be finite and >= 0: {angular_gain}"
-            )
-        self.angular_gain = self.gain if angular_gain is None else float(angular_gain)
+        self._row_gains: FloatArray | None = None
+        if row_gains is not None:
+            gains = np.asarray(row_gains, dtype=np.float64)
+            if gains.shape != (6,) or not np.all(np.isfinite(gains)) or np.any(gains < 0.0):
+                raise InvalidControllerConfig(
+                    f"task {name!r}: row_gains must be 6 finite gains >= 0, got {row_gains}"
+                )
+            self._row_gains = gains
 
     def compute_terms(self, robot: RobotModel, q: FloatArray, reference: Reference) -> TaskTerms:
-        """As `RelativePoseTask`, with the angular rows' desired rate at `angular_gain`."""
+        """As `RelativePoseTask`, with each row's desired rate at its own gain."""
         terms = super().compute_terms(robot, q, reference)
-        if self.angular_gain == self.gain:
+        if self._row_gains is None:
             return terms
-        rate = terms.desired_rate.copy()
-        rate[3:] -= (self.angular_gain - self.gain) * terms.error[3:]
+        rate = terms.desired_rate - (self._row_gains - self.gain) * terms.error
         return TaskTerms(terms.error, terms.jacobian, rate)

@@ -163,23 +163,18 @@ def test_following_the_plan_exactly_keeps_the_error_at_zero(factory, rng) -> Non
     np.testing.assert_allclose(terms.jacobian @ v_ref, terms.desired_rate, atol=1e-10)
 
 
-def test_a_sole_task_with_its_own_angular_gain_splits_the_desired_rate(rng) -> None:
+def test_a_sole_task_with_row_gains_gives_each_row_its_own_rate(rng) -> None:
     robot = talos()
-    split = FramePoseTask(robot, "sole", "left_sole_link", gain=0.0, angular_gain=2.0)
-    position_only = FramePoseTask(robot, "sole", "left_sole_link", gain=0.0)
-    orientation_only = FramePoseTask(robot, "sole", "left_sole_link", gain=2.0)
+    gains = (0.0, 0.5, 1.0, 2.0, 3.0, 4.0)
+    split = FramePoseTask(robot, "sole", "left_sole_link", row_gains=gains)
     q_ref = random_configuration(robot, rng)
     v_ref = random_velocity(robot, rng)
     q = pin.integrate(robot.model, q_ref, random_velocity(robot, rng, 0.15))
     reference = Reference(q_ref, v_ref)
     terms = split.compute_terms(robot, q, reference)
-    assert np.linalg.norm(terms.error[3:]) > 1e-3  # the check below is not vacuous
-    np.testing.assert_allclose(
-        terms.desired_rate[:3], position_only.compute_terms(robot, q, reference).desired_rate[:3]
-    )
-    np.testing.assert_allclose(
-        terms.desired_rate[3:], orientation_only.compute_terms(robot, q, reference).desired_rate[3:]
-    )
-    np.testing.assert_array_equal(
-        terms.jacobian, position_only.compute_jacobian(robot, q, reference)
-    )
+    assert np.all(np.abs(terms.error) > 1e-4)  # every row is checked below, none vacuously
+    for row, gain in enumerate(gains):
+        plain = FramePoseTask(robot, "sole", "left_sole_link", gain=gain)
+        expected = plain.compute_terms(robot, q, reference)
+        np.testing.assert_allclose(terms.desired_rate[row], expected.desired_rate[row])
+        np.testing.assert_array_equal(terms.jacobian, expected.jacobian)
