@@ -2,7 +2,7 @@
 
 Prints medians over several runs. Goals (issue 2): tick round trip ≤ 150 µs, joint-state
 encode+decode ≤ 5 µs, recorder ≥ 100,000 small messages/s and ≥ 300 MB/s of images with zero
-drops.
+drops. `--only codec|tick|recorder` runs one part.
 """
 
 from __future__ import annotations
@@ -112,18 +112,34 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--runs", type=int, default=5)
     p.add_argument("--ticks", type=int, default=4000)
+    p.add_argument("--only", choices=("codec", "tick", "recorder"), default=None,
+                   help="run only this part of the bench")  # fmt: skip
     args = p.parse_args()
+    if args.only in (None, "codec"):
+        report_codec(args.runs)
+    if args.only in (None, "tick"):
+        report_tick(args.runs, args.ticks)
+    if args.only in (None, "recorder"):
+        report_recorder(args.runs)
+
+
+def report_codec(runs: int) -> None:
     print(
-        f"joint-state encode+decode (10 joints): {bench_codec(args.runs) * 1e6:.2f} µs median "
-        "(goal ≤ 5)"
+        f"joint-state encode+decode (10 joints): {bench_codec(runs) * 1e6:.2f} µs median (goal ≤ 5)"
     )
-    rtt = bench_tick_round_trip(args.runs, args.ticks)
+
+
+def report_tick(runs: int, ticks: int) -> None:
+    rtt = bench_tick_round_trip(runs, ticks)
     print(
-        f"barrier tick round trip sim->controller->sim: {rtt * 1e6:.0f} µs median of {args.runs} "
-        f"runs of {args.ticks} ticks (goal ≤ 150)"
+        f"barrier tick round trip sim->controller->sim: {rtt * 1e6:.0f} µs median of {runs} "
+        f"runs of {ticks} ticks (goal ≤ 150)"
     )
+
+
+def report_recorder(runs: int) -> None:
     small = bs.encode(tiago_joint_state())
-    rates = [bench_recorder(100_000, small, "sim/joint_state") for _ in range(args.runs)]
+    rates = [bench_recorder(100_000, small, "sim/joint_state") for _ in range(runs)]
     print(
         f"recorder, {len(small)} B messages: {statistics.median(r for r, _ in rates):,.0f} msg/s "
         f"median; recorded {[c for _, c in rates]} of 100000 (goal ≥ 100,000/s, zero drops)"
@@ -140,7 +156,7 @@ def main() -> None:
         pixels=bs.from_numpy(rng.integers(0, 256, (480, 640, 3), dtype=np.uint8)),
     )
     big = bs.encode(image)
-    rates = [bench_recorder(1000, big, "sim/image") for _ in range(args.runs)]
+    rates = [bench_recorder(1000, big, "sim/image") for _ in range(runs)]
     mbps = statistics.median(r for r, _ in rates) * len(big) / 1e6
     print(
         f"recorder, 640x480 rgb images ({len(big) / 1e6:.2f} MB): {mbps:,.0f} MB/s median; "

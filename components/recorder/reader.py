@@ -59,7 +59,7 @@ class McapLog:
         if self.path.stat().st_size == 0:
             raise RecordingError(f"{self.path}: empty file (the recorder wrote nothing)")
         self.state = ReadState()
-        for _ in self.iter_messages():  # one pass to learn channels, metadata, completeness
+        for _ in self.iter_messages(()):  # one pass to learn channels, metadata, completeness
             pass
 
     @property

@@ -58,14 +58,7 @@ class Recorder:
 
     def _drain(self, writer: RecordingWriter, samples: SampleQueue, limit: int = 10_000) -> int:
         """Write what is waiting (at most `limit`, so flushes keep their time bound)."""
-        n = 0
-        while n < limit:
-            item = samples.try_get()
-            if item is None:
-                break
-            writer.write(item[0], item[1], time.time_ns())
-            n += 1
-        return n
+        return samples.drain(writer.write_received, limit)
 
     def _drain_until_quiet(self, writer: RecordingWriter, samples: SampleQueue) -> None:
         """After the stop request, keep writing until nothing has come for QUIET_S: the last

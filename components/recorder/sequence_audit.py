@@ -18,10 +18,12 @@ class SequenceAudit:
         self.counts[key] += 1
         # A publisher's first seq is 0: a first message with a higher seq means messages
         # sent before the recorder heard them.
-        expected = self._next.get((key, source), 0)
-        if seq > expected:
-            self.gaps[(key, source)] += seq - expected
-        self._next[(key, source)] = max(seq + 1, expected)
+        publisher = (key, source)
+        expected = self._next.get(publisher, 0)
+        if seq >= expected:  # (a late or repeated seq moves nothing)
+            if seq > expected:
+                self.gaps[publisher] += seq - expected
+            self._next[publisher] = seq + 1
 
     def total_gaps(self) -> int:
         return sum(self.gaps.values())

@@ -80,11 +80,16 @@ class SampleQueue:
         self._sub = subscriber
         self._cut = prefix_length
 
-    def try_get(self) -> tuple[str, bytes] | None:
-        sample = self._sub.try_recv()
-        if sample is None:
-            return None
-        return str(sample.key_expr)[self._cut :], sample.payload.to_bytes()
+    def drain(self, handle: Callable[[str, bytes], None], limit: int) -> int:
+        """Pass up to `limit` waiting samples to `handle(topic, payload)`; returns how many.
+        (One loop here instead of a call and a tuple per sample: the recorder's hot path.)"""
+        recv, cut = self._sub.try_recv, self._cut
+        for n in range(limit):
+            sample = recv()
+            if sample is None:
+                return n
+            handle(str(sample.key_expr)[cut:], sample.payload.to_bytes())
+        return limit
 
 
 class Bus:
