@@ -39,8 +39,11 @@ bench: setup
 	$(PY) bench/plan_box_flip.py
 	$(PY) bench/replay.py
 
+# ruff, then pyright (strict on bus_schemas/ and components/runtime/, basic elsewhere; see
+# [tool.pyright] in pyproject.toml). The variable skips pyright's check for a newer release.
 lint: setup
 	$(PY) -m ruff check .
+	PYRIGHT_PYTHON_IGNORE_WARNINGS=1 $(VENV)/bin/pyright
 
 # Regenerates the golden samples (message bytes and small recordings): explicit, reviewed, never in CI.
 golden: setup

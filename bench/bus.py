@@ -109,7 +109,7 @@ def bench_recorder(n: int, payload: bytes, topic: str) -> tuple[float, int]:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(description=(__doc__ or "").split("\n")[0])
     p.add_argument("--runs", type=int, default=5)
     p.add_argument("--ticks", type=int, default=4000)
     p.add_argument("--only", choices=("codec", "tick", "recorder"), default=None,

@@ -33,7 +33,7 @@ def _list() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m bus_schemas", description=__doc__.split("\n")[0]
+        prog="python -m bus_schemas", description=(__doc__ or "").split("\n")[0]
     )
     sub = parser.add_subparsers(dest="command")
     schema = sub.add_parser("schema", help="print the JSON Schema of a tag")

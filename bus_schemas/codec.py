@@ -8,7 +8,7 @@ key, the schema and the field.
 from __future__ import annotations
 
 import re
-from typing import Any, Final
+from typing import Any, Final, TypeVar, cast, overload
 
 import msgspec
 import numpy as np
@@ -20,12 +20,12 @@ def _encode_numpy_scalar(obj: Any) -> Any:
     # numpy scalars (np.float64 from array arithmetic) are not encodable as such; as Python
     # scalars they encode exactly like the floats and ints they are.
     if isinstance(obj, np.generic):
-        return obj.item()
+        return cast("np.generic[Any]", obj).item()
     raise NotImplementedError(f"cannot encode {type(obj).__name__} on the bus")
 
 
 ENCODER: Final = msgspec.msgpack.Encoder(order="deterministic", enc_hook=_encode_numpy_scalar)
-_DECODER: Final = msgspec.msgpack.Decoder(Message)
+_DECODER: Final[msgspec.msgpack.Decoder[Message]] = msgspec.msgpack.Decoder(Message)
 _RAW: Final = msgspec.msgpack.Decoder()
 _FIELD_AT = re.compile(r"at `\$\.?([^`]*)`")
 _FIELD_MISSING = re.compile(r"missing required field `([^`]*)`")
@@ -62,17 +62,31 @@ def schema_tag(payload: bytes) -> str:
         raw = _RAW.decode(payload)
     except (msgspec.DecodeError, UnicodeDecodeError):
         return ""
-    tag = raw.get("type") if isinstance(raw, dict) else None
+    # a raw decode yields any msgpack value; only a map can carry the tag
+    tag = cast("dict[object, object]", raw).get("type") if isinstance(raw, dict) else None
     return tag if isinstance(tag, str) else ""
 
 
-def decode(payload: bytes, key: str = "", expected: type[Any] | None = None) -> Message:
+_Expected = TypeVar("_Expected", bound=msgspec.Struct)
+
+
+@overload
+def decode(payload: bytes, key: str = "", expected: None = None) -> Message: ...
+@overload
+def decode(payload: bytes, key: str = "", *, expected: type[_Expected]) -> _Expected: ...
+@overload
+def decode(payload: bytes, key: str, expected: type[_Expected]) -> _Expected: ...
+
+
+def decode(
+    payload: bytes, key: str = "", expected: type[msgspec.Struct] | None = None
+) -> msgspec.Struct:
     """Decode and validate a payload.
 
     Args:
         payload: The bytes received.
         key: The key it came on, for the error message.
-        expected: If given, the message must be of this type.
+        expected: If given, the message must be of this type (and is typed as one).
 
     Raises:
         SchemaError: Not msgpack, unknown or unexpected schema, missing/extra/mistyped fields.
@@ -87,7 +101,7 @@ def decode(payload: bytes, key: str = "", expected: type[Any] | None = None) -> 
     if expected is not None and not isinstance(message, expected):
         raise SchemaError(
             key,
-            type(message).__struct_config__.tag or "",
+            str(type(message).__struct_config__.tag or ""),
             "",
             f"expected {expected.__struct_config__.tag}",
         )

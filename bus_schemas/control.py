@@ -7,7 +7,7 @@ from bus_schemas.header import Header
 from bus_schemas.record import Record
 
 
-class JointState(Record, tag="control.JointState/1"):
+class JointState(Record, frozen=True, tag="control.JointState/1"):
     """Measured joint positions (encoders) and the base odometry, one per control tick.
 
     Attributes:
@@ -28,7 +28,7 @@ class JointState(Record, tag="control.JointState/1"):
     base_angular_rad_s: float = 0.0
 
 
-class RootEstimate(Record, tag="control.RootEstimate/1"):
+class RootEstimate(Record, frozen=True, tag="control.RootEstimate/1"):
     """Where a free-floating robot (a humanoid) believes its root is, one per control tick.
 
     What a real humanoid's state estimator reports (IMU and leg odometry): the full 6-D pose of
@@ -49,7 +49,7 @@ class RootEstimate(Record, tag="control.RootEstimate/1"):
     angular_velocity_rad_s: tuple[float, float, float]
 
 
-class JointCommand(Record, tag="control.JointCommand/1"):
+class JointCommand(Record, frozen=True, tag="control.JointCommand/1"):
     """Velocity command for one control tick: actuated joints and the differential-drive base."""
 
     header: Header
@@ -59,7 +59,7 @@ class JointCommand(Record, tag="control.JointCommand/1"):
     base_angular_rad_s: float = 0.0
 
 
-class TaskError(Record):
+class TaskError(Record, frozen=True):
     """The error of one task of the hierarchy at one tick.
 
     Attributes:
@@ -79,7 +79,7 @@ class TaskError(Record):
     measured: bool = False
 
 
-class TaskErrors(Record, tag="control.TaskErrors/1"):
+class TaskErrors(Record, frozen=True, tag="control.TaskErrors/1"):
     """Every task error of the active controller, published every control tick."""
 
     header: Header
@@ -87,7 +87,7 @@ class TaskErrors(Record, tag="control.TaskErrors/1"):
     tasks: tuple[TaskError, ...] = ()
 
 
-class GripperCommand(Record, tag="control.GripperCommand/1"):
+class GripperCommand(Record, frozen=True, tag="control.GripperCommand/1"):
     """Close (attach) or open (detach) a gripper on a handle."""
 
     header: Header

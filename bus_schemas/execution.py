@@ -6,7 +6,7 @@ from bus_schemas.header import Header
 from bus_schemas.record import Record
 
 
-class SegmentActivation(Record, tag="execution.SegmentActivation/1"):
+class SegmentActivation(Record, frozen=True, tag="execution.SegmentActivation/1"):
     """Which part of the plan the controller runs at this tick, published every tick.
 
     Attributes:
@@ -28,7 +28,7 @@ class SegmentActivation(Record, tag="execution.SegmentActivation/1"):
     plan_rate: float = 1.0
 
 
-class FsmState(Record, tag="execution.FsmState/1"):
+class FsmState(Record, frozen=True, tag="execution.FsmState/1"):
     """The FSM's state; published every tick, and `transition` is set on the tick it changed.
 
     Attributes:

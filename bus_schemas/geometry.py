@@ -13,7 +13,7 @@ import numpy.typing as npt
 from bus_schemas.record import Record
 
 
-class Pose(Record):
+class Pose(Record, frozen=True):
     """A rigid transform: translation (m) and unit quaternion (x, y, z, w)."""
 
     position_m: tuple[float, float, float]
@@ -34,11 +34,10 @@ class Pose(Record):
     @staticmethod
     def from_matrix(T: npt.ArrayLike) -> Pose:
         """From a 4x4 homogeneous matrix (the rotation block must be orthonormal)."""
-        T = np.asarray(T, dtype=np.float64)
-        R = T[:3, :3]
-        quat = _quaternion_from_rotation(R)
+        M = np.asarray(T, dtype=np.float64)
+        quat = _quaternion_from_rotation(M[:3, :3])
         return Pose(
-            position_m=(float(T[0, 3]), float(T[1, 3]), float(T[2, 3])),
+            position_m=(float(M[0, 3]), float(M[1, 3]), float(M[2, 3])),
             quaternion_xyzw=(float(quat[0]), float(quat[1]), float(quat[2]), float(quat[3])),
         )
 
@@ -61,7 +60,7 @@ def _quaternion_from_rotation(R: npt.NDArray[np.float64]) -> npt.NDArray[np.floa
     return quat if quat[3] >= 0 else -quat
 
 
-class Pose2D(Record):
+class Pose2D(Record, frozen=True):
     """A planar pose of a mobile base in the world: x, y (m) and yaw (rad)."""
 
     x_m: float
@@ -69,7 +68,7 @@ class Pose2D(Record):
     yaw_rad: float
 
 
-class NamedPose(Record):
+class NamedPose(Record, frozen=True):
     """The pose of a named frame or object, ``T_<frame>_<name>`` with `frame` given."""
 
     name: str

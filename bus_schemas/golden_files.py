@@ -36,7 +36,7 @@ def to_json(message: Message) -> bytes:
 def write_golden() -> list[Path]:
     """Write every sample; returns the paths written."""
     GOLDEN_DIR.mkdir(exist_ok=True)
-    written = []
+    written: list[Path] = []
     for tag, make in sorted(SAMPLES.items()):
         message = make()
         bin_path, json_path = golden_paths(tag)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from bus_schemas.record import Record
 
 
-class Header(Record):
+class Header(Record, frozen=True):
     """Where a message comes from and the simulation time it refers to.
 
     Attributes:
@@ -19,7 +19,7 @@ class Header(Record):
     source: str
 
 
-class MsgRef(Record):
+class MsgRef(Record, frozen=True):
     """A message identified by its key (relative to the run) and its sequence number."""
 
     key: str

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Final
+from typing import Any, Final
 
 import numpy as np
 import numpy.typing as npt
@@ -14,7 +14,7 @@ ALLOWED_DTYPES: Final = frozenset(
 )
 
 
-class NDArray(Record):
+class NDArray(Record, frozen=True):
     """A dense array.
 
     Attributes:
@@ -39,8 +39,8 @@ class NDArray(Record):
                 f"{n * np.dtype(self.dtype).itemsize} bytes, got {len(self.data)}"
             )
 
-    def to_numpy(self) -> npt.NDArray[np.generic]:
-        """A read-only view of the array (no copy)."""
+    def to_numpy(self) -> npt.NDArray[Any]:
+        """A read-only view of the array (no copy); its dtype is the payload's."""
         return np.frombuffer(self.data, dtype=np.dtype(self.dtype)).reshape(self.shape)
 
 

@@ -7,7 +7,7 @@ from bus_schemas.ndarray import NDArray
 from bus_schemas.record import Record
 
 
-class PlanRequest(Record, tag="planning.PlanRequest/1"):
+class PlanRequest(Record, frozen=True, tag="planning.PlanRequest/1"):
     """Ask the planner for a plan of the scenario's task.
 
     Attributes:
@@ -24,7 +24,7 @@ class PlanRequest(Record, tag="planning.PlanRequest/1"):
     goal: tuple[str, ...] = ()
 
 
-class Trajectory(Record):
+class Trajectory(Record, frozen=True):
     """A time-parameterised path, evaluated identically everywhere from its knots.
 
     Between knots the configuration is the cubic Hermite interpolation of (q, v) in the
@@ -43,7 +43,7 @@ class Trajectory(Record):
     joint_names: tuple[str, ...]
 
 
-class PlanPart(Record):
+class PlanPart(Record, frozen=True):
     """One part of the plan: an interval on one edge of the constraint graph."""
 
     t_start_s: float
@@ -56,7 +56,7 @@ class PlanPart(Record):
     surface: str = ""
 
 
-class Plan(Record, tag="planning.Plan/1"):
+class Plan(Record, frozen=True, tag="planning.Plan/1"):
     """A successful plan."""
 
     header: Header
@@ -66,7 +66,7 @@ class Plan(Record, tag="planning.Plan/1"):
     planning_iterations: int = 0
 
 
-class PlanFailed(Record, tag="planning.PlanFailed/1"):
+class PlanFailed(Record, frozen=True, tag="planning.PlanFailed/1"):
     """No plan: `subject` names what could not be reached (a hole), `reason` says why."""
 
     header: Header

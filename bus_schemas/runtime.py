@@ -8,7 +8,7 @@ from bus_schemas.header import Header, MsgRef
 from bus_schemas.record import Record
 
 
-class StepTrace(Record, tag="runtime.StepTrace/1"):
+class StepTrace(Record, frozen=True, tag="runtime.StepTrace/1"):
     """What one step consumed and produced, so replay can rebuild its inbox exactly.
 
     Attributes:
@@ -23,7 +23,7 @@ class StepTrace(Record, tag="runtime.StepTrace/1"):
     produced: tuple[MsgRef, ...] = ()
 
 
-class Fault(Record, tag="runtime.Fault/1"):
+class Fault(Record, frozen=True, tag="runtime.Fault/1"):
     """Something went wrong in a component: a rejected message, an internal error, a death.
 
     Attributes:
@@ -40,16 +40,18 @@ class Fault(Record, tag="runtime.Fault/1"):
     message: str = ""
 
 
-class Event(Record, tag="runtime.Event/1"):
+class Event(Record, frozen=True, tag="runtime.Event/1"):
     """A notable occurrence worth seeing in the recording (e.g. a measured task dropped)."""
 
     header: Header
     kind: str
     message: str = ""
-    values: dict[str, float] = msgspec.field(default_factory=dict)
+    # The bare `dict` factory (not dict[str, float]) keeps `"default": {}` in the JSON Schema;
+    # pyright infers dict[Unknown, Unknown] from it.
+    values: dict[str, float] = msgspec.field(default_factory=dict)  # pyright: ignore[reportUnknownVariableType]
 
 
-class KeyCounters(Record):
+class KeyCounters(Record, frozen=True):
     """Counters of one key, from the component's point of view."""
 
     key: str
@@ -59,7 +61,7 @@ class KeyCounters(Record):
     published: int = 0
 
 
-class ComponentStats(Record, tag="runtime.ComponentStats/1"):
+class ComponentStats(Record, frozen=True, tag="runtime.ComponentStats/1"):
     """A component's counters, published when it stops."""
 
     header: Header

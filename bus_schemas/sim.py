@@ -9,7 +9,7 @@ from bus_schemas.header import Header
 from bus_schemas.record import Record
 
 
-class Contact(Record):
+class Contact(Record, frozen=True):
     """A contact between two bodies: total normal force (N) and a point in the world (m)."""
 
     body_a: str
@@ -18,7 +18,7 @@ class Contact(Record):
     point_m: tuple[float, float, float]
 
 
-class GroundTruth(Record, tag="sim.GroundTruth/1"):
+class GroundTruth(Record, frozen=True, tag="sim.GroundTruth/1"):
     """The true state of the world at one tick.
 
     Attributes:
@@ -35,17 +35,19 @@ class GroundTruth(Record, tag="sim.GroundTruth/1"):
     contacts: tuple[Contact, ...] = ()
 
 
-class SampledFaults(Record, tag="sim.SampledFaults/1"):
+class SampledFaults(Record, frozen=True, tag="sim.SampledFaults/1"):
     """The faults the simulator drew for this run (published once, at the first tick)."""
 
     header: Header
     base_offset: Pose2D
     tool_offset: Pose
     encoder_offsets_rad: tuple[float, ...]
-    details: dict[str, float] = msgspec.field(default_factory=dict)
+    # The bare `dict` factory (not dict[str, float]) keeps `"default": {}` in the JSON Schema;
+    # pyright infers dict[Unknown, Unknown] from it.
+    details: dict[str, float] = msgspec.field(default_factory=dict)  # pyright: ignore[reportUnknownVariableType]
 
 
-class HumanoidTruth(Record, tag="sim.HumanoidTruth/1"):
+class HumanoidTruth(Record, frozen=True, tag="sim.HumanoidTruth/1"):
     """The true balance and grasp state of a humanoid at one tick (with `GroundTruth`).
 
     Attributes:

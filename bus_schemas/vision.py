@@ -8,7 +8,7 @@ from bus_schemas.ndarray import NDArray
 from bus_schemas.record import Record
 
 
-class CameraIntrinsics(Record):
+class CameraIntrinsics(Record, frozen=True):
     """Pinhole intrinsics in OpenCV's convention (pixel centres at integer coordinates).
 
     Attributes:
@@ -24,7 +24,7 @@ class CameraIntrinsics(Record):
     distortion: tuple[float, ...] = ()
 
 
-class CameraImage(Record, tag="vision.CameraImage/1"):
+class CameraImage(Record, frozen=True, tag="vision.CameraImage/1"):
     """One camera frame. A dropped frame is still published, with `dropped` set and no pixels,
     so that consumers under the barrier always get one message per camera period.
 
@@ -48,7 +48,7 @@ class CameraImage(Record, tag="vision.CameraImage/1"):
     dropped: bool = False
 
 
-class TagDetection(Record):
+class TagDetection(Record, frozen=True):
     """One detected AprilTag: id and its 4 corners in pixels (OpenCV order and convention)."""
 
     tag_id: int
@@ -56,7 +56,7 @@ class TagDetection(Record):
     decision_margin: float = 0.0
 
 
-class TagDetections(Record, tag="vision.TagDetections/1"):
+class TagDetections(Record, frozen=True, tag="vision.TagDetections/1"):
     """The tags found in one image, stamped with the image's stamp."""
 
     header: Header
@@ -65,7 +65,7 @@ class TagDetections(Record, tag="vision.TagDetections/1"):
     unknown_ids: tuple[int, ...] = ()
 
 
-class ObjectPose(Record):
+class ObjectPose(Record, frozen=True):
     """A known object's pose in the camera's optical frame, with its quality figures."""
 
     name: str
@@ -75,7 +75,7 @@ class ObjectPose(Record):
     tag_ids: tuple[int, ...] = ()
 
 
-class ObjectPoses(Record, tag="vision.ObjectPoses/1"):
+class ObjectPoses(Record, frozen=True, tag="vision.ObjectPoses/1"):
     """Object poses seen in one image; empty (explicitly) when nothing is seen.
 
     Attributes:

@@ -23,7 +23,9 @@ from components.recorder.reader import RecordingError
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m orchestrator", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(
+        prog="python -m orchestrator", description=(__doc__ or "").split("\n")[0]
+    )
     sub = p.add_subparsers(dest="command", required=True)
     demo = sub.add_parser("demo", help="run the smallest real system and describe its recording")
     demo.add_argument("--out", type=Path, default=None)

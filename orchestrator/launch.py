@@ -15,6 +15,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 from bus_schemas import FsmState, Plan, decode
 from components.scenario import load_scenario
@@ -92,10 +93,10 @@ class RunWatch:
         self.finished.set()
 
 
-def process_configs(graph: LaunchGraph, opts: LaunchOptions) -> dict[str, dict[str, object]]:
+def process_configs(graph: LaunchGraph, opts: LaunchOptions) -> dict[str, dict[str, Any]]:
     """Every process's config: graph + scenario + seed + open loop + ``--set``."""
     sets = parse_sets(opts.sets, graph)
-    configs = {}
+    configs: dict[str, dict[str, Any]] = {}
     for entry in graph.processes:
         config = substitute_scenario(entry.config, str(opts.scenario))
         if entry.name == "fsm":

@@ -69,7 +69,7 @@ def check(path: Path) -> None:
 
 
 def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(description=(__doc__ or "").split("\n")[0])
     p.add_argument("--seconds", type=float, default=1.0)
     p.add_argument("--seed", type=int, default=7)
     args = p.parse_args()

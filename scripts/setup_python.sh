@@ -8,13 +8,15 @@ PY=${PYTHON:-python3.11}
 command -v "$PY" >/dev/null || PY=python3
 stamp=.venv/.setup-stamp
 
-if [ -f "$stamp" ] && [ "$stamp" -nt pyproject.toml ] && .venv/bin/python -c 'import cv2, sapien' 2>/dev/null; then
+if [ -f "$stamp" ] && [ "$stamp" -nt pyproject.toml ] && [ -x .venv/bin/pyright ] \
+    && .venv/bin/python -c 'import cv2, sapien' 2>/dev/null; then
     exit 0
 fi
 
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 .venv/bin/python -m pip install -q --upgrade pip
-# compat mode puts the checkout on sys.path, so packages added later import without a reinstall
+# compat mode puts the checkout on sys.path, so packages added later import without a reinstall;
+# the dev extra brings pyright with node as a PyPI wheel (pyright[nodejs]): no download at run time
 .venv/bin/python -m pip install -q -e '.[dev,bench]' --config-settings editable_mode=compat
 
 # sapien depends on opencv-python, which shares the cv2 module with the headless build we

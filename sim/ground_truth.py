@@ -54,14 +54,15 @@ def tool_contacts(scene: sapien.Scene, tool_name: str, dt_s: float) -> tuple[Too
         for point in contact.points:
             # SAPIEN reports the impulse applied on body 0 (checked: a bit pushed into a plate).
             parts.append(sign * np.asarray(point.impulse, dtype=np.float64) / dt_s)
-            points.append(tuple(float(x) for x in point.position))
+            p = point.position
+            points.append((float(p[0]), float(p[1]), float(p[2])))
             sep = min(sep, float(point.separation))
         sums[other.entity.name] = (np.zeros(3), points, sep)
     out = []
     for name, (_, points, sep) in sorted(sums.items()):
         f = np.array([math.fsum(v[i] for v in impulses[name]) for i in range(3)])
-        out.append(ToolContact(name, float(np.linalg.norm(f)), tuple(float(x) for x in f),
-                               tuple(sorted(points)), sep))  # fmt: skip
+        force = (float(f[0]), float(f[1]), float(f[2]))
+        out.append(ToolContact(name, float(np.linalg.norm(f)), force, tuple(sorted(points)), sep))
     return tuple(out)
 
 

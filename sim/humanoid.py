@@ -155,8 +155,8 @@ class Humanoid(DrivenArticulation):
     def reset(self, q_joints: npt.ArrayLike, T_world_root: npt.ArrayLike) -> None:
         """Teleport the robot at rest: joints (spec order) and root pose (4x4); targets there."""
         self.articulation.set_root_pose(to_sapien(T_world_root))
-        self.articulation.set_root_linear_velocity(np.zeros(3, dtype=np.float32))
-        self.articulation.set_root_angular_velocity(np.zeros(3, dtype=np.float32))
+        self.articulation.set_root_linear_velocity([0.0, 0.0, 0.0])
+        self.articulation.set_root_angular_velocity([0.0, 0.0, 0.0])
         self.drives.reset(q_joints)
 
     def set_velocity_command(self, joint_velocities: npt.ArrayLike) -> None:

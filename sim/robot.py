@@ -54,7 +54,7 @@ def _add_tool_link(
     volume = sum(float(np.prod(b.size_m)) for b in tool.boxes)
     density = tool.mass_kg / volume
     for box in tool.boxes:
-        half = [s / 2 for s in box.size_m]
+        half = tuple(s / 2 for s in box.size_m)
         pose = to_sapien(box.pose.matrix())
         lb.add_box_collision(pose, half, density=density)
         lb.add_box_visual(pose, half, material=(*box.color_rgb,))

@@ -5,7 +5,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import numpy as np
 import sapien
 
 from components.scenario import Obstacle, Part, Tag
@@ -72,7 +71,7 @@ def build_part(scene: sapien.Scene, part: Part, assets: Path) -> sapien.Entity:
     physx_material = sapien.physx.get_default_material()
     for mesh in meshes:
         shape = sapien.physx.PhysxCollisionShapeConvexMesh(
-            mesh.vertices, np.ones(3, dtype=np.float32), physx_material
+            mesh.vertices, [1.0, 1.0, 1.0], physx_material
         )
         shape.set_collision_groups(list(groups.WORLD_GROUPS))
         body.attach(shape)
@@ -115,7 +114,7 @@ def build_obstacles(scene: sapien.Scene, obstacles: tuple[Obstacle, ...]) -> lis
     entities = []
     for obstacle in obstacles:
         builder = scene.create_actor_builder()
-        half = [s / 2 for s in obstacle.size_m]
+        half = tuple(s / 2 for s in obstacle.size_m)
         builder.add_box_collision(sapien.Pose(), half)
         builder.add_box_visual(sapien.Pose(), half, material=_material(obstacle.color_rgb))
         entities.append(_static(builder, obstacle.name, to_sapien(obstacle.pose.matrix())))

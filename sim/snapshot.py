@@ -63,7 +63,7 @@ def _side_by_side(
     head = world.capture()
     if head is None:
         head = world.render_true()
-    head = cv2.resize(head, (640, 480))
+    head = np.asarray(cv2.resize(head, (640, 480)), dtype=np.uint8)  # stays uint8
     return np.concatenate([head, capture_rgb(world.scene, overview)], axis=1)
 
 

@@ -37,7 +37,7 @@ def tag_image(tag_id: int, cell_px: int = CELL_PX) -> npt.NDArray[np.uint8]:
     marker = cv2.aruco.generateImageMarker(tag_dictionary(), tag_id, side)
     pad = MARGIN_CELLS * cell_px
     framed = cv2.copyMakeBorder(marker, pad, pad, pad, pad, cv2.BORDER_CONSTANT, value=255)
-    return np.ascontiguousarray(np.repeat(framed[:, :, None], 3, axis=2))
+    return np.ascontiguousarray(np.repeat(framed[:, :, None], 3, axis=2), dtype=np.uint8)
 
 
 def quad_side_m(tag_size_m: float) -> float:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 import numpy.typing as npt
@@ -32,6 +33,11 @@ from components.robot_model.robot_spec import talos_spec
 from components.robot_model.talos_grasp import TALOS_GRIPPERS, grasp_frame_name
 from components.scenario import Scenario
 from components.scenario.task import BoxFlipTask
+
+
+def _inverse(T: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    # numpy's stubs widen inv() of a float64 matrix to floating[Any]; it stays float64
+    return cast("npt.NDArray[np.float64]", np.linalg.inv(T))
 
 
 @dataclass(frozen=True)
@@ -155,7 +161,7 @@ class BoxFlipProblem:
 
     def T_grasp_box(self, handle: str) -> npt.NDArray[np.float64]:
         """Pose of the box in the grasp frame of a gripper holding `handle` (4x4)."""
-        return np.linalg.inv(self.T_box_handle[handle])
+        return _inverse(self.T_box_handle[handle])
 
 
 def box_flip_graph_spec(task: BoxFlipTask, config: BoxFlipConfig) -> GraphSpec:
@@ -221,9 +227,7 @@ def build_box_flip_problem(
     }
     T_box_handle = {f"{task.box.name}/{h.name}": h.pose.matrix() for h in task.box.handles}
     holds = {
-        f"{g}:{h}": (g, np.linalg.inv(T), (g,))
-        for g in TALOS_GRIPPERS
-        for h, T in T_box_handle.items()
+        f"{g}:{h}": (g, _inverse(T), (g,)) for g in TALOS_GRIPPERS for h, T in T_box_handle.items()
     }
     v_max = np.asarray(model.velocityLimit, dtype=np.float64) * config.velocity_scale
     v_max[:3], v_max[3:6] = config.root_speed

@@ -99,7 +99,7 @@ class BoxPath:
         return np.array([
             np.linalg.norm(b[:3, 3] - a[:3, 3]) + rad_to_m * abs(t.angle_rad)
             for a, b, t in zip(self.poses[:-1], self.poses[1:], self.turns, strict=True)
-        ])  # fmt: skip
+        ], dtype=np.float64)  # fmt: skip
 
     def steps(self, step_m: float, step_rad: float) -> int:
         """Samples needed so that no sample moves more than `step_m` or turns `step_rad`."""

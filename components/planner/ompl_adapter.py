@@ -15,6 +15,8 @@ body twist (vy = 0) between two knots.
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
@@ -25,6 +27,16 @@ from ompl import util as ou
 from components.planner.problem import PlanningProblem
 
 ou.setLogLevel(ou.LOG_NONE)  # also silences the "seed changed" notice of repeated setSeed
+
+
+# OMPL's stubs type every state as the base `State`; these name the concrete state type
+# that a RealVectorStateSpace or an SE(2) space (Reeds–Shepp) hands out.
+def _vector(state: ob.State) -> ob.RealVectorStateType:
+    return cast("ob.RealVectorStateType", state)
+
+
+def _se2(state: ob.State) -> ob.SE2StateType:
+    return cast("ob.SE2StateType", state)
 
 
 class _Counter:
@@ -66,16 +78,16 @@ def rrt_arm(
     )
     counter, base_q = _Counter(), q_from.copy()
 
-    def valid(state: object) -> bool:
+    def valid(state: ob.State) -> bool:
         counter.n += 1
         q = base_q.copy()
-        q[idx] = [state[i] for i in range(len(idx))]  # type: ignore[index]
+        q[idx] = [_vector(state)[i] for i in range(len(idx))]
         return problem.checker.is_valid(q, "arm")
 
     ou.RNG.setSeed(seed)
     ss = og.SimpleSetup(space)
     ss.setStateValidityChecker(valid)
-    start, goal = space.allocState(), space.allocState()
+    start, goal = _vector(space.allocState()), _vector(space.allocState())
     for i, k in enumerate(idx):
         start[i], goal[i] = float(q_from[k]), float(q_to[k])
     ss.setStartAndGoalStates(start, goal)
@@ -85,7 +97,7 @@ def rrt_arm(
     path = ss.getSolutionPath()
     out = np.repeat(q_from[None], path.getStateCount(), axis=0)
     for n in range(path.getStateCount()):
-        out[n, idx] = [path.getState(n)[i] for i in range(len(idx))]
+        out[n, idx] = [_vector(path.getState(n))[i] for i in range(len(idx))]
     out[0], out[-1] = q_from, q_to
     return out
 
@@ -118,16 +130,17 @@ def plan_base(
     space.setLongestValidSegmentFraction(cfg.base_resolution_m / space.getMaximumExtent())
     counter = _Counter()
 
-    def valid(state: object) -> bool:
+    def valid(state: ob.State) -> bool:
         counter.n += 1
-        q = _base_q(problem, q_from, state.getX(), state.getY(), state.getYaw())  # type: ignore[attr-defined]
+        se2 = _se2(state)
+        q = _base_q(problem, q_from, se2.getX(), se2.getY(), se2.getYaw())
         return problem.checker.is_valid(q, "base")
 
     ou.RNG.setSeed(seed)
     ss = og.SimpleSetup(space)
     ss.setStateValidityChecker(valid)
     start, goal = space.allocState(), space.allocState()
-    for st, q in ((start, q_from), (goal, q_to)):
+    for st, q in ((_se2(start), q_from), (_se2(goal), q_to)):
         st.setX(float(q[0]))
         st.setY(float(q[1]))
         st.setYaw(float(np.arctan2(q[3], q[2])))
@@ -149,7 +162,7 @@ def plan_base(
     dense = np.array(
         [
             _base_q(problem, q_from, s.getX(), s.getY(), s.getYaw())
-            for s in (path.getState(i) for i in range(path.getStateCount()))
+            for s in (_se2(path.getState(i)) for i in range(path.getStateCount()))
         ]
     )
     dense[0], dense[-1] = q_from, _base_q(problem, q_from, *_xyyaw(q_to))

@@ -20,7 +20,7 @@ from components.runtime.loader import build_component
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(
-        prog="python -m components.runtime", description=__doc__.split("\n")[0]
+        prog="python -m components.runtime", description=(__doc__ or "").split("\n")[0]
     )
     p.add_argument("--component", required=True, help="package.module:ClassName")
     p.add_argument("--config", default="{}", help="component config as JSON")

@@ -40,7 +40,7 @@ class InputBuffer:
 
     def waiting_for(self, now_ns: int) -> list[str]:
         """The inputs that keep tick `now_ns` from running (empty: it may run)."""
-        missing = []
+        missing: list[str] = []
         for topic, spec in self._inputs.items():
             if spec.policy == "barrier":
                 due = now_ns - spec.lag_ns

@@ -13,7 +13,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, cast
 
 import zenoh
 
@@ -54,10 +54,14 @@ class BusConfig:
 def zenoh_config(cfg: BusConfig) -> zenoh.Config:
     """The Zenoh configuration of a `BusConfig`."""
     conf = zenoh.Config()
-    conf.insert_json5("mode", json.dumps(cfg.mode))
-    conf.insert_json5("scouting/multicast/enabled", json.dumps(cfg.multicast_scouting))
-    conf.insert_json5("listen/endpoints", json.dumps(list(cfg.listen)))
-    conf.insert_json5("connect/endpoints", json.dumps(list(cfg.connect)))
+    settings = {
+        "mode": cfg.mode,
+        "scouting/multicast/enabled": cfg.multicast_scouting,
+        "listen/endpoints": list(cfg.listen),
+        "connect/endpoints": list(cfg.connect),
+    }
+    for key, value in settings.items():
+        conf.insert_json5(key, json.dumps(value))  # pyright: ignore[reportUnknownMemberType]
     return conf
 
 
@@ -69,14 +73,16 @@ def _init_zenoh_log() -> None:
     global _log_initialised
     with _INIT_LOG:
         if not _log_initialised:
-            zenoh.init_log_from_env_or("error")
+            zenoh.init_log_from_env_or("error")  # pyright: ignore[reportUnknownMemberType]
             _log_initialised = True
 
 
 class SampleQueue:
     """Samples of a FIFO subscriber as (topic, payload)."""
 
-    def __init__(self, subscriber: zenoh.Subscriber, prefix_length: int) -> None:
+    def __init__(
+        self, subscriber: zenoh.Subscriber[zenoh.handlers.Handler[zenoh.Sample]], prefix_length: int
+    ) -> None:
         self._sub = subscriber
         self._cut = prefix_length
 
@@ -111,7 +117,8 @@ class Bus:
             express=not bulk,
         )
         self._entities.append(pub)
-        return pub.put
+        # the bound method itself (no wrapper on the hot path); zenoh's stub has no return type
+        return cast("Callable[[bytes], None]", pub.put)  # pyright: ignore[reportUnknownMemberType]
 
     def subscribe(self, topic_pattern: str, callback: Callable[[str, bytes], None]) -> None:
         """Call `callback(topic, payload)` for every sample on keys matching the pattern
@@ -168,4 +175,4 @@ class Bus:
             if undeclare is not None:
                 undeclare()
         self._entities.clear()
-        self.session.close()
+        self.session.close()  # pyright: ignore[reportUnknownMemberType]  # stub: no return type

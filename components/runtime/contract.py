@@ -9,7 +9,7 @@ own process, in-process in tests, and under replay against a recording.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any, ClassVar, Literal, NamedTuple, Protocol, TypeVar
+from typing import Any, Literal, NamedTuple, Protocol, TypeVar
 
 import msgspec
 
@@ -78,7 +78,9 @@ class Component(Protocol[StateT]):
     (a frozen dataclass or msgspec Struct, validated at construction).
     """
 
-    Config: ClassVar[type[Any]]
+    # not a ClassVar: components set it by assignment (`Config = MyConfig`), which pyright
+    # does not count as one
+    Config: type[Any]
     spec: ComponentSpec
 
     def initial_state(self, seed: int) -> StateT: ...

@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 
 class ReplayError(Exception):
@@ -29,7 +29,7 @@ class ProcessRecord:
 
     name: str
     component: str
-    config: Mapping[str, Any] = field(default_factory=dict)
+    config: Mapping[str, Any] = field(default_factory=lambda: {})  # typed, unlike a bare `dict`
     replay: Literal["rerun", "substitute"] = "rerun"
 
 
@@ -66,17 +66,21 @@ def parse_run_record(run: Mapping[str, str], where: str) -> RunRecord:
         raise ReplayError(f"{where}: unreadable run metadata: {exc}") from None
     if not isinstance(raw, dict):
         raise ReplayError(f"{where}: run metadata 'processes' is not a JSON object")
-    processes = {}
-    for name, entry in raw.items():
-        if not isinstance(entry, dict) or not isinstance(entry.get("component"), str):
-            raise ReplayError(f"{where}: process {name!r} has no 'component' in the metadata")
-        processes[name] = ProcessRecord(
-            name=name,
-            component=entry["component"],
-            config=dict(entry.get("config") or {}),
-            replay="substitute" if entry.get("replay") == "substitute" else "rerun",
-        )
+    entries = cast("dict[str, object]", raw)  # JSON object keys are strings
+    processes = {name: _process_record(where, name, entry) for name, entry in entries.items()}
     return RunRecord(run_id=run.get("run_id", ""), seed=seed, processes=processes)
+
+
+def _process_record(where: str, name: str, entry: object) -> ProcessRecord:
+    fields = cast("dict[str, Any]", entry) if isinstance(entry, dict) else None
+    if fields is None or not isinstance(fields.get("component"), str):
+        raise ReplayError(f"{where}: process {name!r} has no 'component' in the metadata")
+    return ProcessRecord(
+        name=name,
+        component=fields["component"],
+        config=dict(fields.get("config") or {}),
+        replay="substitute" if fields.get("replay") == "substitute" else "rerun",
+    )
 
 
 def parse_value(text: str) -> Any:
@@ -101,10 +105,10 @@ def apply_overrides(config: Mapping[str, Any], sets: Iterable[str]) -> dict[str,
         node = result
         *parents, leaf = key.split(".")
         for i, part in enumerate(parents):
-            child = node.setdefault(part, {})
+            child: object = node.setdefault(part, {})
             if not isinstance(child, dict):
                 path = ".".join(parents[: i + 1])
                 raise ReplayError(f"--set {item!r}: {path!r} is {child!r}, not a table")
-            node = child
+            node = cast("dict[str, Any]", child)  # a deep copy of a JSON-like config
         node[leaf] = parse_value(text)
     return result

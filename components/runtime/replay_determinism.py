@@ -41,7 +41,9 @@ class _Digest(NamedTuple):
     digest: bytes
 
 
-class KeyDifference(NamedTuple):
+# A dataclass, not a NamedTuple: a field named `index` would shadow tuple.index.
+@dataclass(frozen=True)
+class KeyDifference:
     """The first difference on one key.
 
     Attributes:
@@ -69,9 +71,10 @@ class RunComparison:
     """
 
     horizon_ns: int
-    compared: dict[str, int] = field(default_factory=dict)
-    differences: list[KeyDifference] = field(default_factory=list)
-    ignored: list[str] = field(default_factory=list)
+    # lambdas rather than bare `dict`/`list`, so the type checker infers the item types
+    compared: dict[str, int] = field(default_factory=lambda: {})
+    differences: list[KeyDifference] = field(default_factory=lambda: [])
+    ignored: list[str] = field(default_factory=lambda: [])
 
     @property
     def identical(self) -> bool:

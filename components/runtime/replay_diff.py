@@ -8,9 +8,9 @@ and walked together. Floats are equal within ``atol``; numpy arrays on the bus (
 from __future__ import annotations
 
 import math
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, cast
 
-import msgpack
+import msgpack  # pyright: ignore[reportMissingTypeStubs]  # msgpack ships no type information
 import numpy as np
 
 _MISSING = object()
@@ -26,7 +26,8 @@ class FieldDiff(NamedTuple):
 
 def _unpack(payload: bytes) -> Any:
     try:
-        return msgpack.unpackb(payload, raw=False, strict_map_key=False)
+        # msgpack ships no types: unpackb is Unknown to pyright
+        return msgpack.unpackb(payload, raw=False, strict_map_key=False)  # pyright: ignore[reportUnknownMemberType, reportUnknownVariableType]
     except (ValueError, msgpack.UnpackException, UnicodeDecodeError) as exc:
         return f"<not msgpack: {exc}>"
 
@@ -43,29 +44,40 @@ def _join(path: str, key: Any) -> str:
 
 
 def _is_array(value: Any) -> bool:
-    return isinstance(value, dict) and set(value) == {"dtype", "shape", "data"}
+    if not isinstance(value, dict):
+        return False
+    return set(cast("dict[Any, Any]", value)) == {"dtype", "shape", "data"}
 
 
 def _walk(a: Any, b: Any, path: str, atol: float) -> FieldDiff | None:
     if _is_array(a) and _is_array(b):
         return _walk_array(a, b, path, atol)
+    # msgpack decodes maps and arrays to dict and list of anything
     if isinstance(a, dict) and isinstance(b, dict):
-        for key in [*a, *(k for k in b if k not in a)]:
-            diff = _walk(a.get(key, _MISSING), b.get(key, _MISSING), _join(path, key), atol)
-            if diff is not None:
-                return diff
-        return None
+        return _walk_map(cast("dict[Any, Any]", a), cast("dict[Any, Any]", b), path, atol)
     if isinstance(a, list) and isinstance(b, list):
-        for i in range(max(len(a), len(b))):
-            x = a[i] if i < len(a) else _MISSING
-            y = b[i] if i < len(b) else _MISSING
-            diff = _walk(x, y, f"{path}[{i}]", atol)
-            if diff is not None:
-                return diff
-        return None
+        return _walk_list(cast("list[Any]", a), cast("list[Any]", b), path, atol)
     if _equal_scalars(a, b, atol):
         return None
     return FieldDiff(path or "(message)", _shown(a), _shown(b))
+
+
+def _walk_map(a: dict[Any, Any], b: dict[Any, Any], path: str, atol: float) -> FieldDiff | None:
+    for key in [*a, *(k for k in b if k not in a)]:
+        diff = _walk(a.get(key, _MISSING), b.get(key, _MISSING), _join(path, key), atol)
+        if diff is not None:
+            return diff
+    return None
+
+
+def _walk_list(a: list[Any], b: list[Any], path: str, atol: float) -> FieldDiff | None:
+    for i in range(max(len(a), len(b))):
+        x = a[i] if i < len(a) else _MISSING
+        y = b[i] if i < len(b) else _MISSING
+        diff = _walk(x, y, f"{path}[{i}]", atol)
+        if diff is not None:
+            return diff
+    return None
 
 
 def _equal_scalars(a: Any, b: Any, atol: float) -> bool:

@@ -125,7 +125,7 @@ class LiveExecutor:
         trace_topic = f"{self.name}/step_trace"
         new_trace = self._wait_for(trace_topic, index, trace)
         assert isinstance(new_trace, StepTrace)
-        outputs = []
+        outputs: list[NewOutput] = []
         for ref in new_trace.produced:
             tag, payload, stamp_ns = self._take(ref.key, ref.seq, trace)
             outputs.append(NewOutput(ref.key, tag, payload, stamp_ns, ref.seq))

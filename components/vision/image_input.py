@@ -35,7 +35,8 @@ def grey_image_of(image: CameraImage) -> npt.NDArray[np.uint8]:
         )
     if channels == 1:
         return np.ascontiguousarray(pixels.reshape(expected[:2]))
-    return cv2.cvtColor(np.ascontiguousarray(pixels), cv2.COLOR_RGB2GRAY)
+    # OpenCV is typed as returning any Mat; a uint8 image converts to a uint8 image
+    return np.asarray(cv2.cvtColor(np.ascontiguousarray(pixels), cv2.COLOR_RGB2GRAY), np.uint8)
 
 
 def camera_model_of(intrinsics: CameraIntrinsics) -> CameraModel:

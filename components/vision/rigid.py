@@ -30,9 +30,7 @@ def invert(T: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     return Ti
 
 
-def from_rvec_tvec(
-    rvec: npt.NDArray[np.float64], tvec: npt.NDArray[np.float64]
-) -> npt.NDArray[np.float64]:
+def from_rvec_tvec(rvec: npt.ArrayLike, tvec: npt.ArrayLike) -> npt.NDArray[np.float64]:
     """Transform (4, 4) from an OpenCV rotation vector (3,) [rad] and translation (3,) [m]."""
     T = np.eye(4)
     T[:3, :3] = cv2.Rodrigues(np.asarray(rvec, dtype=np.float64).reshape(3, 1))[0]
@@ -44,7 +42,7 @@ def to_rvec_tvec(
     T: npt.NDArray[np.float64],
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """OpenCV rotation vector (3, 1) [rad] and translation (3, 1) [m] of a transform (4, 4)."""
-    rvec = cv2.Rodrigues(np.ascontiguousarray(T[:3, :3]))[0]
+    rvec = np.asarray(cv2.Rodrigues(np.ascontiguousarray(T[:3, :3]))[0], dtype=np.float64)
     return rvec.reshape(3, 1), T[:3, 3].reshape(3, 1).copy()
 
 

@@ -63,7 +63,7 @@ def _sample_grid() -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """Cell-centre sub-samples (64, 4, 2) and white-margin samples (32, 2), in cell units."""
     ij = np.stack(np.meshgrid(np.arange(GRID_CELLS), np.arange(GRID_CELLS)), axis=-1)
     centres = ij.reshape(-1, 2) + 0.5  # row-major: (col, row) of cell k = row * 8 + col
-    cells = centres[:, None, :] + _SUB[None, :, :]
+    cells = np.asarray(centres[:, None, :] + _SUB[None, :, :], dtype=np.float64)
     a = np.arange(GRID_CELLS) + 0.5
     edge = np.concatenate(
         [
@@ -79,7 +79,8 @@ def _sample_grid() -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
 def _homographies(corners: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     """Homographies (n, 3, 3) from cell coordinates (0..8) to pixels."""
     return np.array(
-        [cv2.getPerspectiveTransform(_UNIT_SQUARE, c.astype(np.float32)) for c in corners]
+        [cv2.getPerspectiveTransform(_UNIT_SQUARE, c.astype(np.float32)) for c in corners],
+        dtype=np.float64,
     ).reshape(-1, 3, 3)
 
 

@@ -142,7 +142,9 @@ class TagDetector:
         if f == 1:
             return self._run_aruco(gray, self.config.decode_rejected)
         h, w = gray.shape[0] // f * f, gray.shape[1] // f * f
-        small = cv2.resize(gray[:h, :w], (w // f, h // f), interpolation=cv2.INTER_AREA)
+        small = np.asarray(  # resizing keeps uint8, which OpenCV's typing does not say
+            cv2.resize(gray[:h, :w], (w // f, h // f), interpolation=cv2.INTER_AREA), np.uint8
+        )
         quads, labels = self._run_aruco(small, self.config.decode_rejected)
         return (quads + 0.5) * f - 0.5, labels  # pixel-centre convention at both scales
 

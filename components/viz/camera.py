@@ -6,6 +6,8 @@ principal point and tag corners are shifted by +0.5 px when logged.
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 import rerun as rr
 
@@ -13,7 +15,7 @@ from bus_schemas import CameraImage, CameraIntrinsics, TagDetections
 from components.viz.options import SinkOptions
 
 CAMERAS = "world/camera"
-_COLOR_MODELS = {"rgb8": "RGB", "mono8": "L"}
+_COLOR_MODELS: dict[str, Literal["RGB", "L"]] = {"rgb8": "RGB", "mono8": "L"}
 TAG_STRIP_COLOR = (40, 230, 40, 255)
 
 

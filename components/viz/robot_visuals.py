@@ -79,7 +79,8 @@ def _rgba(color: npt.ArrayLike) -> tuple[int, ...]:
     return tuple(round(255 * min(1.0, max(0.0, float(x)))) for x in np.asarray(color)[:4])
 
 
-def _shape(geometry: object) -> tuple[str, tuple[npt.NDArray[np.float64], ...]] | None:
+def _shape(geometry: object) -> tuple[str, tuple[npt.NDArray[Any], ...]] | None:
+    # mesh arrays are float32 vertices, uint32 triangles and float32 normals; others float64
     kind = type(geometry).__name__
     g: Any = geometry
     if kind.startswith("BVHModel"):

@@ -25,6 +25,7 @@ from __future__ import annotations
 import logging
 from collections import Counter
 from collections.abc import Callable
+from typing import cast
 
 import numpy as np
 import rerun as rr
@@ -33,11 +34,16 @@ from bus_schemas import (
     CameraImage,
     Event,
     Fault,
+    FsmState,
     GroundTruth,
+    JointState,
     Message,
+    ObjectPoses,
     Plan,
     PlanFailed,
     Pose2D,
+    SampledFaults,
+    TagDetections,
     TaskErrors,
 )
 from components.robot_model import RobotModel, build_robot_model, tiago_spec
@@ -109,16 +115,23 @@ class RerunSink:
         self._part_pose: tuple[float, ...] = ()
         if scenario is not None:
             self._log_scenario(scenario)
+        # each topic carries the schema that bus_schemas.topics names for it
         self._handlers: dict[str, Callable[[str, Message], None]] = {
-            "sim/joint_state": lambda t, m: self.robots.joint_state(m, self._start),
-            "sim/ground_truth": lambda t, m: self._ground_truth(m),
-            "sim/image": lambda t, m: self._image(m),
-            "sim/faults": lambda t, m: status.log_sampled_faults(stream, m),
-            "vision/tag_detections": lambda t, m: camera.log_tag_detections(stream, m),
-            "vision/object_poses": lambda t, m: self.measured.object_poses(m, self.truth),
-            "planner/plan": lambda t, m: self._plan(m),
-            "controller/task_errors": lambda t, m: self._task_errors(m),
-            "fsm/state": lambda t, m: self.fsm.handle(stream, self.columns, m),
+            "sim/joint_state": lambda t, m: self.robots.joint_state(
+                cast(JointState, m), self._start
+            ),
+            "sim/ground_truth": lambda t, m: self._ground_truth(cast(GroundTruth, m)),
+            "sim/image": lambda t, m: self._image(cast(CameraImage, m)),
+            "sim/faults": lambda t, m: status.log_sampled_faults(stream, cast(SampledFaults, m)),
+            "vision/tag_detections": lambda t, m: camera.log_tag_detections(
+                stream, cast(TagDetections, m)
+            ),
+            "vision/object_poses": lambda t, m: self.measured.object_poses(
+                cast(ObjectPoses, m), self.truth
+            ),
+            "planner/plan": lambda t, m: self._plan(cast("Plan | PlanFailed", m)),
+            "controller/task_errors": lambda t, m: self._task_errors(cast(TaskErrors, m)),
+            "fsm/state": lambda t, m: self.fsm.handle(stream, self.columns, cast(FsmState, m)),
         }
 
     def _log_scenario(self, scenario: Scenario) -> None:

@@ -68,7 +68,7 @@ class FsmLog:
             self._last_bucket, self._last_part = bucket, msg.part_index
 
 
-def _fsm_level(state: str) -> str:
+def _fsm_level(state: str) -> rr.TextLogLevel:
     if state in {"failed", "aborted"}:
         return rr.TextLogLevel.ERROR
     return rr.TextLogLevel.INFO

@@ -80,6 +80,7 @@ def test_malformed_messages_on_every_key_do_not_change_the_outcome(tmp_path: Pat
         bus = Bus(BusConfig(run_id=launcher.plan.run_id, connect=(launcher.endpoint,)))
         pubs = [bus.publisher(t) for t in topics]
         wrong_version = msgpack.packb({"type": "control.JointState/7", "header": {}})
+        assert isinstance(wrong_version, bytes)
         while not stop.wait(0.05):
             for pub in pubs:
                 pub(rng.integers(0, 256, 40, dtype=np.uint8).tobytes())

@@ -6,6 +6,7 @@ import secrets
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -15,7 +16,7 @@ from orchestrator.launcher import Launcher, RunPlan
 
 @contextmanager
 def demo_launch(
-    out: Path, *, seed: int = 0, seconds: float | None = 1.0, start: bool = True, **kw: object
+    out: Path, *, seed: int = 0, seconds: float | None = 1.0, start: bool = True, **kw: Any
 ) -> Iterator[Launcher]:
     """The demo graph (one-joint sim + P controller) as real processes, stopped on exit."""
     plan = RunPlan(
@@ -26,7 +27,7 @@ def demo_launch(
         until_ns=None if seconds is None else int(seconds * 1e9),
         metadata={"test": "integration"},
         **kw,
-    )  # type: ignore[arg-type]
+    )
     launcher = Launcher(plan)
     try:
         if start:

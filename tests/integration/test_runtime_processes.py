@@ -123,8 +123,12 @@ def test_garbage_on_inputs_is_counted_and_does_not_change_the_run(tmp_path: Path
     }
     dirty_topics = payloads_by_topic(dirty.recording)
     assert dirty_topics["controller/command"][: len(expected)] == expected
-    faults = [decode(p) for t in ("sim/fault", "controller/fault") for p in dirty_topics.get(t, [])]
-    assert faults and all(isinstance(f, Fault) and f.kind == "rejected_message" for f in faults)
+    decoded = [
+        decode(p) for t in ("sim/fault", "controller/fault") for p in dirty_topics.get(t, [])
+    ]
+    faults = [f for f in decoded if isinstance(f, Fault)]
+    assert faults and len(faults) == len(decoded)
+    assert all(f.kind == "rejected_message" for f in faults)
     assert len(faults) == 40
     assert "not a msgpack message" in faults[0].message or "not a message" in faults[0].message
 

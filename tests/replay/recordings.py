@@ -37,8 +37,9 @@ def retag(m: RecordedMessage, tag: str) -> RecordedMessage:
     """The same message claiming another schema (version), on a channel of that schema."""
     raw = msgpack.unpackb(m.payload)
     raw["type"] = tag
-    return RecordedMessage(m.topic, tag, m.log_time_ns, m.publish_time_ns, m.sequence,
-                           msgpack.packb(raw))  # fmt: skip
+    payload = msgpack.packb(raw)
+    assert isinstance(payload, bytes)
+    return RecordedMessage(m.topic, tag, m.log_time_ns, m.publish_time_ns, m.sequence, payload)
 
 
 def first_gain_divergence(path: Path, gain_a: float, gain_b: float) -> int:

@@ -28,7 +28,8 @@ def test_the_first_differing_field_with_both_values() -> None:
     assert first_difference(cmd((1.0,)), cmd((1.0, 2.0))) == FieldDiff(
         "velocities_rad_s[1]", "(absent)", 2.0
     )
-    assert first_difference(cmd((1.0,), ("a",)), cmd((1.0,), ("b",))).path == "names[0]"
+    names = first_difference(cmd((1.0,), ("a",)), cmd((1.0,), ("b",)))
+    assert names is not None and names.path == "names[0]"
 
 
 def test_atol_applies_to_floats_only() -> None:

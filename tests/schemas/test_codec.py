@@ -132,7 +132,7 @@ def test_numpy_scalars_encode_as_the_python_scalars_they_are() -> None:
         header=h,
         names=("a",),
         positions_rad=(np.float64(0.5),),
-        velocities_rad_s=(np.float32(0.25),),
+        velocities_rad_s=(np.float32(0.25),),  # pyright: ignore[reportArgumentType]  # numpy on purpose
     )
     plain = bs.JointState(header=h, names=("a",), positions_rad=(0.5,), velocities_rad_s=(0.25,))
     assert bs.encode(with_numpy) == bs.encode(plain)

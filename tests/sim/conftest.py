@@ -6,6 +6,7 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 import pytest
 
@@ -27,7 +28,7 @@ def nominal(scenario: Scenario) -> Scenario:
     return dataclasses.replace(scenario, faults=Faults())
 
 
-def tip_ik(world, T_world_target: np.ndarray, q_joints: np.ndarray) -> np.ndarray:
+def tip_ik(world, T_world_target: np.ndarray, q_joints: npt.ArrayLike) -> np.ndarray:
     """Arm + torso joints putting the model's tool tip at a target (base fixed)."""
     rm = world.robot_model
     m, d = rm.model, rm.model.createData()

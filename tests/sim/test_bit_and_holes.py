@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 import pytest
 from conftest import PRE_DRILL_BASE, tip_ik, tip_velocity_command
@@ -15,7 +17,7 @@ SPEED_M_S = 0.02
 
 
 @pytest.fixture(scope="module")
-def world(nominal: Scenario) -> World:
+def world(nominal: Scenario) -> Iterator[World]:
     w = World(nominal, seed=0, render=False)
     yield w
     w.close()

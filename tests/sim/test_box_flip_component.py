@@ -4,7 +4,9 @@ root estimate, ground truth, faults and images it publishes, the gripper, determ
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 import pytest
@@ -18,6 +20,7 @@ from bus_schemas import (
     HumanoidTruth,
     JointCommand,
     JointState,
+    Message,
     RootEstimate,
     SampledFaults,
     decode,
@@ -25,7 +28,9 @@ from bus_schemas import (
 )
 from components.robot_model.talos_grasp import GRASP_DEPTH_M
 from components.runtime import InputBuffer, Stepper
+from components.scenario.task import BoxFlipTask
 from sim.attachment import grasp_error
+from sim.box_flip_world import BoxFlipWorld
 from sim.component import SimComponent, SimConfig
 from sim.poses import from_sapien, planar_matrix
 
@@ -36,6 +41,7 @@ TICKS = 201  # 1 s of simulation + tick 0
 CLOSE_AT = 10  # a gripper close far from the box, consumed at this tick
 OPEN_AT = 12
 LEFT = "gripper_left_base_link"
+M = TypeVar("M", bound=Message)
 
 
 def _gripper(k: int) -> GripperCommand | None:
@@ -56,8 +62,8 @@ class Run:
         stepper = Stepper(component)
         buffer = InputBuffer(component.spec.inputs)
         state = component.initial_state(seed)
-        names = tuple(component.world.robot.joint_names)
-        self.outputs: list[list[tuple[str, object]]] = []
+        names = tuple(_world(component).robot.joint_names)
+        self.outputs: list[list[tuple[str, Message]]] = []
         for k in range(ticks):
             if k > 0:
                 header = Header(stamp_ns=(k - 1) * P, seq=k - 1, source="controller")
@@ -71,15 +77,19 @@ class Run:
             state = result.state
             self.outputs.append(result.published)
 
-    def of(self, topic: str) -> list[tuple[int, object]]:
-        return [(k, m) for k, out in enumerate(self.outputs) for t, m in out if t == topic]
+    def of(self, topic: str, kind: type[M]) -> list[tuple[int, M]]:
+        """(tick, message) of every output on `topic`, which carries `kind` only."""
+        found = [(k, m) for k, out in enumerate(self.outputs) for t, m in out if t == topic]
+        typed = [(k, m) for k, m in found if isinstance(m, kind)]
+        assert len(typed) == len(found), f"{topic}: not all {kind.__name__}"
+        return typed
 
     def payloads(self, topic: str) -> list[bytes]:
-        return [encode(m) for _, m in self.of(topic)]
+        return [encode(m) for out in self.outputs for t, m in out if t == topic]
 
 
 @pytest.fixture(scope="module")
-def component() -> SimComponent:
+def component() -> Iterator[SimComponent]:
     sim = SimComponent(SimConfig(scenario=str(BOX_FLIP), image_width_px=160, image_height_px=120))
     yield sim
     sim.close()
@@ -91,10 +101,22 @@ def run(component: SimComponent) -> Run:
 
 
 @pytest.fixture(scope="module")
-def physics_only() -> SimComponent:
+def physics_only() -> Iterator[SimComponent]:
     sim = SimComponent(SimConfig(scenario=str(BOX_FLIP), render=False))
     yield sim
     sim.close()
+
+
+def _world(component: SimComponent) -> BoxFlipWorld:
+    world = component.world
+    assert isinstance(world, BoxFlipWorld)
+    return world
+
+
+def _task(component: SimComponent) -> BoxFlipTask:
+    task = component.scenario.task
+    assert isinstance(task, BoxFlipTask)
+    return task
 
 
 def _named(truth: GroundTruth) -> dict[str, np.ndarray]:
@@ -117,7 +139,7 @@ def test_box_flip_spec_adds_the_root_estimate_and_humanoid_truth(component: SimC
 
 
 def test_joint_state_and_root_estimate_of_32_joints_at_every_tick(run: Run) -> None:
-    states, roots = run.of("sim/joint_state"), run.of("sim/root_estimate")
+    states, roots = run.of("sim/joint_state", JointState), run.of("sim/root_estimate", RootEstimate)
     assert [k for k, _ in states] == list(range(TICKS)) == [k for k, _ in roots]
     for k, state in states:
         assert isinstance(state, JointState) and state.header.stamp_ns == k * P
@@ -126,28 +148,30 @@ def test_joint_state_and_root_estimate_of_32_joints_at_every_tick(run: Run) -> N
         assert isinstance(root, RootEstimate) and root.header.stamp_ns == k * P
         assert root.frame == "base_link"
     # Encoders read true + sampled offsets; without base_localisation the estimate is the truth.
-    faults = run.of("sim/faults")
+    faults = run.of("sim/faults", SampledFaults)
     assert [k for k, _ in faults] == [0]
     offsets = faults[0][1].encoder_offsets_rad
     assert max(abs(o) for o in offsets) > 0.0
-    for (k, state), (_, truth) in zip(states, run.of("sim/ground_truth"), strict=True):
+    truths = run.of("sim/ground_truth", GroundTruth)
+    for (k, state), (_, truth) in zip(states, truths, strict=True):
         np.testing.assert_allclose(
             np.subtract(state.positions_rad, truth.joint_positions_rad), offsets, atol=1e-12
         )
         T_root = _named(truth)["root"]
         np.testing.assert_allclose(roots[k][1].pose.matrix(), T_root, atol=1e-12)
+        assert state.base_odometry is not None
         assert state.base_odometry.x_m == pytest.approx(T_root[0, 3], abs=1e-12)
 
 
 def test_talos_stands_and_the_box_stays_on_the_table(run: Run, component: SimComponent) -> None:
-    truths = [m for _, m in run.of("sim/humanoid_truth")]
+    truths = [m for _, m in run.of("sim/humanoid_truth", HumanoidTruth)]
     assert len(truths) == TICKS and all(isinstance(t, HumanoidTruth) for t in truths)
     assert max(t.tilt_rad for t in truths) < math.radians(0.5)
     first, last = truths[0], truths[-1]
     drift = np.subtract(last.root_pose.position_m, first.root_pose.position_m)
     assert np.linalg.norm(drift) < 0.005
     assert 0.8 < first.com_m[2] < 1.0  # Talos' centre of mass, about 0.87 m up
-    links = component.world.robot.articulation.links  # the world is at the last tick
+    links = _world(component).robot.articulation.links  # the world is at the last tick
     com = np.average(
         [from_sapien(link.entity_pose) @ (*from_sapien(link.cmass_local_pose)[:3, 3], 1.0)
          for link in links],
@@ -155,37 +179,36 @@ def test_talos_stands_and_the_box_stays_on_the_table(run: Run, component: SimCom
         weights=[link.mass for link in links],
     )  # fmt: skip
     np.testing.assert_allclose(last.com_m, com[:3], atol=1e-5)  # the model's = PhysX's
-    ground = [m for _, m in run.of("sim/ground_truth")]
-    box = component.scenario.task.box
+    ground = [m for _, m in run.of("sim/ground_truth", GroundTruth)]
+    box = _task(component).box
     T0, T1 = _named(ground[0]), _named(ground[-1])
     assert np.linalg.norm(T1["box"][:3, 3] - T0["box"][:3, 3]) < 0.002
     assert grasp_error(T1["box"], T0["box"])[1] < math.radians(0.5)
     height = (np.linalg.inv(T1["table"]) @ T1["box"])[2, 3] - box.size_m[2] / 2
-    assert height == pytest.approx(component.scenario.task.surface.top_z_m, abs=1e-3)
+    assert height == pytest.approx(_task(component).surface.top_z_m, abs=1e-3)
     assert any(c.body_b == "table" and c.force_n > 5.0 for c in ground[-1].contacts)  # ~9.8 N
 
 
 def test_faults_at_tick_0_match_the_world(run: Run, component: SimComponent) -> None:
-    faults = run.of("sim/faults")[0][1]
-    assert isinstance(faults, SampledFaults)
-    world, d = component.world, faults.details
+    faults = run.of("sim/faults", SampledFaults)[0][1]
+    world, d = _world(component), faults.details
     dx, dy, dyaw = world.box_faults.surface_offset
     assert (d["surface_dx_m"], d["surface_dy_m"], d["surface_dyaw_rad"]) == (dx, dy, dyaw)
     np.testing.assert_allclose(faults.tool_offset.matrix(), world.box_faults.T_slip, atol=1e-12)
     slip = component.scenario.faults.object_slip
     assert 0.0 < d["slip_translation_m"] <= slip.translation_m
     assert 0.0 < d["slip_rotation_rad"] <= math.radians(slip.rotation_deg) + 1e-12
-    T_table = _named(run.of("sim/ground_truth")[0][1])["table"]
-    nominal = component.scenario.task.surface.pose.matrix()
+    T_table = _named(run.of("sim/ground_truth", GroundTruth)[0][1])["table"]
+    nominal = _task(component).surface.pose.matrix()
     np.testing.assert_allclose(T_table[:2, 3] - nominal[:2, 3], (dx, dy), atol=1e-6)
 
 
 def test_one_image_per_camera_period_with_intrinsics(run: Run) -> None:
-    images = run.of("sim/image")
+    images = run.of("sim/image", CameraImage)
     assert [k for k, _ in images] == list(range(0, TICKS, 20))
     fy = 0.5 * 120 / math.tan(math.radians(55.0) / 2)
     for _, m in images:
-        assert isinstance(m, CameraImage) and not m.dropped
+        assert not m.dropped and m.pixels is not None
         assert m.frame == "rgbd_rgb_optical_frame"
         assert m.pixels.to_numpy().shape == (120, 160, 3)
         assert m.pixels.to_numpy().std() > 5.0
@@ -193,16 +216,16 @@ def test_one_image_per_camera_period_with_intrinsics(run: Run) -> None:
 
 
 def test_gripper_closed_far_from_the_box_misses(run: Run, component: SimComponent) -> None:
-    events = [(k, e) for k, e in run.of("sim/event") if isinstance(e, Event)]
+    events = run.of("sim/event", Event)
     assert [(k, e.kind) for k, e in events] == [
         (CLOSE_AT, "gripper_missed"),
         (OPEN_AT, "gripper_opened"),
     ]
     missed = events[0][1]
-    clearance = component.scenario.task.box.handle("left").clearance_m
+    clearance = _task(component).box.handle("left").clearance_m
     assert missed.values["distance_m"] > 10 * clearance  # the hand hangs at the side
     assert "box/left" in missed.message and LEFT in missed.message
-    truth = dict(run.of("sim/humanoid_truth"))
+    truth = dict(run.of("sim/humanoid_truth", HumanoidTruth))
     assert all(t.held_by == "" and t.T_gripper_object is None for t in truth.values())
 
 
@@ -230,7 +253,7 @@ def test_same_seed_identical_bytes_other_seed_other_faults(
         state = physics_only.initial_state(seed)
         _, outputs = physics_only.step(state, [], 0)
         faults[seed] = next(m for m in outputs if isinstance(m, SampledFaults))
-    recorded = run.of("sim/faults")[0][1]
+    recorded = run.of("sim/faults", SampledFaults)[0][1]
 
     def drawn(f: SampledFaults) -> tuple[object, ...]:  # the intrinsics follow the image size
         details = {k: v for k, v in f.details.items() if not k.startswith("camera_")}
@@ -247,7 +270,7 @@ def test_grasp_then_release_through_gripper_commands(physics_only: SimComponent)
     sim = physics_only
     state = sim.initial_state(5)
     state, _ = sim.step(state, [], 0)
-    world = sim.world
+    world = _world(sim)
     T_box_handle = world.task.box.handle("left").pose.matrix()
     T_link_grasp = world.T_link_grasp(LEFT)
     assert T_link_grasp is not None
@@ -266,6 +289,7 @@ def test_grasp_then_release_through_gripper_commands(physics_only: SimComponent)
     assert events[0].values["distance_m"] < 1e-4
     assert (truth.held_by, truth.held_object, truth.held_handle) == (LEFT, "box", "left")
     # the handle in the gripper's grasp frame (T_gripper_object is in the gripper link's)
+    assert truth.T_gripper_object is not None
     T_held = np.linalg.inv(T_link_grasp) @ truth.T_gripper_object.matrix() @ T_box_handle
     assert grasp_error(T_held, np.array(world.box_faults.T_slip)) == pytest.approx(
         (0.0, 0.0), abs=1e-4
@@ -287,7 +311,7 @@ def test_root_estimate_carries_the_localisation_fault(tmp_path: Path) -> None:
     try:
         state = sim.initial_state(2)
         _, outputs = sim.step(state, [], 0)
-        world = sim.world
+        world = _world(sim)
         root = next(m for m in outputs if isinstance(m, RootEstimate))
         faults = next(m for m in outputs if isinstance(m, SampledFaults))
         joints = next(m for m in outputs if isinstance(m, JointState))
@@ -299,6 +323,7 @@ def test_root_estimate_carries_the_localisation_fault(tmp_path: Path) -> None:
         np.testing.assert_allclose(
             T_est[:3, :3], planar_matrix(0.0, 0.0, o.yaw_rad)[:3, :3] @ T_true[:3, :3], atol=1e-9
         )
+        assert joints.base_odometry is not None
         assert joints.base_odometry.yaw_rad == pytest.approx(
             math.atan2(T_true[1, 0], T_true[0, 0]) + o.yaw_rad, abs=1e-9
         )
@@ -312,7 +337,7 @@ def test_the_grasp_frame_of_the_robot_model_is_where_the_hand_grasps() -> None:
     sim = SimComponent(SimConfig(scenario=str(BOX_FLIP), render=False))
     try:
         state, _ = sim.step(sim.initial_state(0), [], 0)
-        world, T_box_handle = sim.world, sim.scenario.task.box.handle("left").pose.matrix()
+        world, T_box_handle = _world(sim), _task(sim).box.handle("left").pose.matrix()
         T_link_grasp = world.T_link_grasp(LEFT)
         assert T_link_grasp is not None
         assert T_link_grasp[:3, 3] == pytest.approx((0.0, 0.0, -GRASP_DEPTH_M))

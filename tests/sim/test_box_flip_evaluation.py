@@ -12,13 +12,20 @@ from components.recorder.mcap_writer import RecordingWriter
 from components.runtime import InputBuffer
 from components.runtime.stepping import Stepper
 from components.scenario import load_scenario
-from orchestrator.box_flip_evaluation import box_result
+from orchestrator.box_flip_evaluation import BoxFlipEvaluation, box_result
 from orchestrator.evaluation import evaluate_recording, format_table
+from sim.box_flip_world import BoxFlipWorld
 from sim.component import SimComponent, SimConfig
 
 pytestmark = pytest.mark.sim
 BOX_FLIP = Path(__file__).resolve().parents[2] / "scenarios" / "box_flip.toml"
 P = 5_000_000
+
+
+def _world(sim: SimComponent) -> BoxFlipWorld:
+    world = sim.world
+    assert isinstance(world, BoxFlipWorld)
+    return world
 
 
 def record(out: Path, ticks: int, box_at_goal: bool) -> Path:
@@ -31,12 +38,12 @@ def record(out: Path, ticks: int, box_at_goal: bool) -> Path:
         state = sim.initial_state(4)
         for k in range(ticks):
             if k == 1 and box_at_goal:  # put it where the flip should leave it
-                world = sim.world
+                world = _world(sim)
                 task = world.task
                 world.set_box_pose(world.T_world_surface() @ task.goal_in_surface.matrix())
             if k > 0:
                 header = Header(stamp_ns=(k - 1) * P, seq=k - 1, source="controller")
-                names = tuple(sim.world.robot.joint_names)
+                names = tuple(_world(sim).robot.joint_names)
                 zero = JointCommand(header=header, names=names, velocities_rad_s=(0.0,) * 32)
                 buffer.add("controller/command", zero)
             result = stepper.run(state, buffer.take(k * P), k * P)
@@ -52,6 +59,7 @@ def record(out: Path, ticks: int, box_at_goal: bool) -> Path:
 def test_a_box_left_lying_fails_and_the_balance_is_measured(tmp_path: Path) -> None:
     scenario = load_scenario(BOX_FLIP)
     evaluation = evaluate_recording(record(tmp_path, 100, box_at_goal=False), scenario)
+    assert isinstance(evaluation, BoxFlipEvaluation)
     assert not evaluation.success and not evaluation.box.upside_down
     assert evaluation.box.angle_error_rad == pytest.approx(np.pi, abs=0.02)  # half a turn off
     balance = evaluation.balance
@@ -64,6 +72,7 @@ def test_a_box_left_lying_fails_and_the_balance_is_measured(tmp_path: Path) -> N
 def test_a_box_upside_down_at_its_goal_on_a_standing_robot_succeeds(tmp_path: Path) -> None:
     scenario = load_scenario(BOX_FLIP)
     evaluation = evaluate_recording(record(tmp_path, 100, box_at_goal=True), scenario)
+    assert isinstance(evaluation, BoxFlipEvaluation)
     assert evaluation.box.upside_down, evaluation
     assert evaluation.box.position_error_m < 2e-3 and evaluation.box.angle_error_rad < 0.01
     assert evaluation.success and "SUCCEEDED" in format_table(evaluation)

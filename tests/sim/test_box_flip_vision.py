@@ -37,7 +37,7 @@ def test_box_and_table_poses_match_ground_truth_at_the_start_pose() -> None:
     )
     try:
         world.step(20)  # settle on the floor
-        gray = cv2.cvtColor(world.render_true(), cv2.COLOR_RGB2GRAY)
+        gray = np.asarray(cv2.cvtColor(world.render_true(), cv2.COLOR_RGB2GRAY), dtype=np.uint8)
         observations = TagDetector().detect(gray).observations
         camera = CameraModel.from_intrinsics(*world.reported_intrinsics())
         estimates = estimate_object_poses(observations, build_tag_map(str(BOX_FLIP)), camera)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import cv2
 import numpy as np
 import pytest
@@ -15,7 +17,7 @@ pytestmark = pytest.mark.sim
 
 
 @pytest.fixture(scope="module")
-def world(nominal: Scenario) -> World:
+def world(nominal: Scenario) -> Iterator[World]:
     w = World(nominal, seed=0, render=True)
     w.reset_robot(nominal.robot.posture("pre_drill"), PRE_DRILL_BASE)
     w.step()

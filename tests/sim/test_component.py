@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Iterator
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 import pytest
@@ -13,10 +15,12 @@ from conftest import SCENARIO
 
 from bus_schemas import (
     CameraImage,
+    Event,
     GroundTruth,
     Header,
     JointCommand,
     JointState,
+    Message,
     SampledFaults,
     decode,
     encode,
@@ -24,12 +28,14 @@ from bus_schemas import (
 from components.runtime import InputBuffer, Stepper, build_component
 from sim.component import SimComponent, SimConfig
 from sim.errors import SimError
+from sim.world import World
 
 pytestmark = pytest.mark.sim
 P = 5_000_000  # 200 Hz
 TICKS = 61  # three camera periods (20 ticks each) + tick 0
 ARM_1, ARM_2 = 1, 2
 SPEED = 0.3  # rad/s on arm_1 for commands 0..19
+M = TypeVar("M", bound=Message)
 
 
 def _scenario_file(tmp: Path) -> Path:
@@ -59,6 +65,12 @@ def _command(k: int, names: tuple[str, ...]) -> JointCommand:
     return JointCommand(header=header, names=names, velocities_rad_s=tuple(v))
 
 
+def _world(component: SimComponent) -> World:
+    world = component.world
+    assert isinstance(world, World)
+    return world
+
+
 class Run:
     """Outputs of one scripted run, per tick, and the barrier observations."""
 
@@ -66,9 +78,9 @@ class Run:
         stepper = Stepper(component)
         buffer = InputBuffer(component.spec.inputs)
         state = component.initial_state(seed)
-        self.names = tuple(component.world.robot.joint_names)
-        self.outputs: list[list[tuple[str, object]]] = []
-        self.inboxes: list[list[object]] = []
+        self.names = tuple(_world(component).robot.joint_names)
+        self.outputs: list[list[tuple[str, Message]]] = []
+        self.inboxes: list[list[Message]] = []
         self.ready_before_command: list[bool] = []
         for k in range(TICKS):
             if k > 0:
@@ -82,15 +94,19 @@ class Run:
             self.outputs.append(result.published)
         self.state = state
 
-    def of(self, topic: str) -> list[tuple[int, object]]:
-        return [(k, m) for k, out in enumerate(self.outputs) for t, m in out if t == topic]
+    def of(self, topic: str, kind: type[M]) -> list[tuple[int, M]]:
+        """(tick, message) of every output on `topic`, which carries `kind` only."""
+        found = [(k, m) for k, out in enumerate(self.outputs) for t, m in out if t == topic]
+        typed = [(k, m) for k, m in found if isinstance(m, kind)]
+        assert len(typed) == len(found), f"{topic}: not all {kind.__name__}"
+        return typed
 
     def encoded(self) -> list[bytes]:
         return [encode(m) for out in self.outputs for _, m in out]
 
 
 @pytest.fixture(scope="module")
-def component(tmp_path_factory: pytest.TempPathFactory) -> SimComponent:
+def component(tmp_path_factory: pytest.TempPathFactory) -> Iterator[SimComponent]:
     path = _scenario_file(tmp_path_factory.mktemp("scenario"))
     sim = SimComponent(SimConfig(scenario=str(path), image_width_px=160, image_height_px=120))
     yield sim
@@ -129,13 +145,14 @@ def test_tick_0_publishes_state_ground_truth_faults_and_image(run: Run) -> None:
     assert topics == ["sim/joint_state", "sim/ground_truth", "sim/faults", "sim/image"]
     state, truth, faults = (m for _, m in run.outputs[0][:3])
     assert isinstance(state, JointState) and isinstance(truth, GroundTruth)
-    assert isinstance(faults, SampledFaults) and not run.of("sim/faults")[1:]
+    assert isinstance(faults, SampledFaults) and not run.of("sim/faults", SampledFaults)[1:]
     # Encoders read true + sampled offsets; odometry = true base + sampled offset.
     np.testing.assert_allclose(
         np.subtract(state.positions_rad, truth.joint_positions_rad),
         faults.encoder_offsets_rad,
         atol=1e-12,
     )
+    assert state.base_odometry is not None
     assert state.base_odometry.x_m == pytest.approx(truth.base_pose.x_m + faults.base_offset.x_m)
     assert math.hypot(faults.base_offset.x_m, faults.base_offset.y_m) <= 0.05
     names = {o.name for o in truth.objects}
@@ -145,7 +162,7 @@ def test_tick_0_publishes_state_ground_truth_faults_and_image(run: Run) -> None:
 
 
 def test_command_k_moves_the_joints_from_tick_k_plus_1(run: Run, component: SimComponent) -> None:
-    truth = dict(run.of("sim/ground_truth"))
+    truth = dict(run.of("sim/ground_truth", GroundTruth))
     q = np.array([truth[k].joint_positions_rad for k in range(TICKS)])
     np.testing.assert_allclose(q[0], component.scenario.robot.home, atol=1e-6)
     # Commands 0..19 (arm_1 at SPEED) act during ticks 1..20: 20 ticks = 0.1 s.
@@ -154,41 +171,41 @@ def test_command_k_moves_the_joints_from_tick_k_plus_1(run: Run, component: SimC
     assert q[1, ARM_1] > q[0, ARM_1] + 0.5 * SPEED * P * 1e-9
     others = [j for j in range(len(run.names)) if j not in (ARM_1, ARM_2)]
     np.testing.assert_allclose(q[20, others], q[0, others], atol=1e-4)
-    states = dict(run.of("sim/joint_state"))
+    states = dict(run.of("sim/joint_state", JointState))
     assert states[15].velocities_rad_s[ARM_1] == pytest.approx(SPEED, abs=0.02)
 
 
 def test_malformed_commands_are_rejected_as_zero_commands(run: Run) -> None:
-    events = [(k, e) for k, e in run.of("sim/event") if e.kind == "command_rejected"]
+    events = [(k, e) for k, e in run.of("sim/event", Event) if e.kind == "command_rejected"]
     assert [k for k, _ in events] == [21, 22]  # commands 20 (bad name) and 21 (bad length)
     assert "no_such_joint" in events[0][1].message
     assert "10 joint names but 9 velocities" in events[1][1].message
-    states = dict(run.of("sim/joint_state"))
+    states = dict(run.of("sim/joint_state", JointState))
     assert abs(states[22].velocities_rad_s[ARM_1]) < 0.05  # stopped: zero command
     assert run.state.rejected_commands == 2
 
 
 def test_commands_beyond_limits_are_clipped_and_reported(run: Run, component: SimComponent) -> None:
-    events = [(k, e) for k, e in run.of("sim/event") if e.kind == "command_clipped"]
+    events = [(k, e) for k, e in run.of("sim/event", Event) if e.kind == "command_clipped"]
     assert [k for k, _ in events] == [23]  # once, at the onset (commands 22..24)
     assert events[0][1].values == {"arm_2_joint": 100.0}
     assert run.state.clipped_ticks == 3
     # Three ticks at the limit, not at 100 rad/s: the joint settles limit x 15 ms further.
-    limit = component.world.robot.velocity_limit[ARM_2]
-    truth = dict(run.of("sim/ground_truth"))
+    limit = _world(component).robot.velocity_limit[ARM_2]
+    truth = dict(run.of("sim/ground_truth", GroundTruth))
     moved = truth[40].joint_positions_rad[ARM_2] - truth[22].joint_positions_rad[ARM_2]
     assert moved == pytest.approx(limit * 3 * P * 1e-9, abs=2e-3)
 
 
 def test_one_image_per_camera_period_and_dropped_frames_explicit(run: Run) -> None:
-    images = run.of("sim/image")
+    images = run.of("sim/image", CameraImage)
     assert [k for k, _ in images] == [0, 20, 40, 60]
     dropped = [m for _, m in images if m.dropped]
     kept = [m for _, m in images if not m.dropped]
     assert dropped and kept, "seed 11 with p = 0.4 should drop some of the 4 frames, not all"
     assert all(m.pixels is None for m in dropped)
     for m in kept:
-        assert isinstance(m, CameraImage) and m.encoding == "rgb8"
+        assert m.encoding == "rgb8" and m.pixels is not None
         assert m.pixels.to_numpy().shape == (120, 160, 3)
         assert m.pixels.to_numpy().std() > 5.0  # a real picture, not a blank frame
     intr = images[0][1].intrinsics
@@ -230,6 +247,7 @@ def test_steps_out_of_order_are_refused_and_no_render_has_no_images() -> None:
 
 def test_built_by_the_runtime_loader_and_config_errors_are_clear() -> None:
     sim = build_component("sim.component:SimComponent", {"scenario": str(SCENARIO)})
+    assert isinstance(sim, SimComponent)
     assert sim.spec.period_ns == P and sim.world is None  # the world comes with the seed
     with pytest.raises(Exception, match=r"no_such\.toml"):
         build_component("sim.component:SimComponent", {"scenario": "no_such.toml"})

@@ -69,6 +69,7 @@ def test_sim_process_runs_in_lockstep_with_commands(tmp_path: Path) -> None:
             if topic != "sim/joint_state":
                 others.append(message)
                 continue
+            assert isinstance(message, JointState)
             k = len(states)
             assert message.header.stamp_ns == k * P, "states out of lockstep"
             states.append(message)

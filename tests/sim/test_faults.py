@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -25,7 +26,7 @@ pytestmark = pytest.mark.sim
 PRISMATIC = (True,) + (False,) * 9
 
 
-def _with(scenario: Scenario, **faults: object) -> Scenario:
+def _with(scenario: Scenario, **faults: Any) -> Scenario:
     return dataclasses.replace(scenario, faults=Faults(**faults))
 
 

@@ -30,16 +30,22 @@ def _pose_change(T0: np.ndarray, T1: np.ndarray) -> tuple[float, float]:
     return grasp_error(T0, T1)
 
 
+def _rigid_body(entity: sapien.Entity) -> sapien.physx.PhysxRigidDynamicComponent:
+    body = entity.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
+    assert isinstance(body, sapien.physx.PhysxRigidDynamicComponent)
+    return body
+
+
 def _hold_box(standing: StandingScene) -> tuple[sapien.Entity, Attachment]:
     """A 1 kg box welded 0.22 m beyond the left gripper base, along its approach axis."""
     T_box = standing.robot.link_pose(GRIPPER)
     T_box[:3, 3] += T_box[:3, :3] @ np.array([0.0, 0.0, -0.22])
     builder = standing.scene.create_actor_builder()
-    builder.add_box_collision(half_size=[BOX_HALF_M] * 3)
+    builder.add_box_collision(half_size=(BOX_HALF_M,) * 3)
     builder.collision_groups = list(groups.FREE_GROUPS)
     builder.set_initial_pose(to_sapien(T_box))
     box = builder.build(name="box")
-    box.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent).mass = BOX_MASS_KG
+    _rigid_body(box).mass = BOX_MASS_KG
     return box, attach(box, standing.robot.links[GRIPPER])
 
 
@@ -90,7 +96,7 @@ def test_released_box_falls_away(talos: RobotModel) -> None:
     standing.step(100)
     z_held = float(box.pose.p[2])
     detach(held)
-    body = box.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
+    body = _rigid_body(box)
     assert [list(s.get_collision_groups()) for s in body.collision_shapes] == [
         list(groups.FREE_GROUPS)
     ]

@@ -31,9 +31,13 @@ def world() -> Iterator[World]:
     w.close()
 
 
+def _gray(rgb: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8]:
+    # OpenCV is typed as returning any Mat; grey of a uint8 image is uint8
+    return np.asarray(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), dtype=np.uint8)
+
+
 def _estimate(world: World, rgb: npt.NDArray[np.uint8]) -> dict[str, npt.NDArray[np.float64]]:
-    gray = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
-    observations = TagDetector().detect(gray).observations
+    observations = TagDetector().detect(_gray(rgb)).observations
     camera = CameraModel.from_intrinsics(*world.reported_intrinsics())
     estimates = estimate_object_poses(observations, build_tag_map(str(SCENARIO)), camera)
     return {e.object_name: e.T_cam_object for e in estimates}
@@ -84,7 +88,7 @@ def test_tool_tip_to_hole_relative_pose_is_millimetric(world: World) -> None:
 
 def test_tag_corners_are_subpixel(world: World) -> None:
     rgb = _view(world, BASES[0])
-    observations = TagDetector().detect(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)).observations
+    observations = TagDetector().detect(_gray(rgb)).observations
     assert {o.tag_id for o in observations} >= {0, 1, 2, 10, 11}
     for o in observations:
         true = world.project(world.tag_corners_world(o.tag_id))
@@ -98,7 +102,7 @@ def test_robust_to_noise_blur_and_partial_occlusion(world: World, damage: str) -
     if damage == "noise":
         rgb = np.clip(rgb + rng.normal(0, 4.0, rgb.shape), 0, 255).astype(np.uint8)
     elif damage == "blur":
-        rgb = cv2.GaussianBlur(rgb, (5, 5), 1.0)
+        rgb = np.asarray(cv2.GaussianBlur(rgb, (5, 5), 1.0), dtype=np.uint8)
     else:  # hide half of one part tag
         corners = world.project(world.tag_corners_world(2))
         (u0, v0), (u1, v1) = corners.min(axis=0).astype(int), corners.max(axis=0).astype(int)
@@ -115,6 +119,6 @@ def test_no_false_positive_when_no_tag_is_in_view(world: World) -> None:
     joints[head] = 1.2  # look to the side, away from the plate
     world.reset_robot(joints, PlanarPose(0.0, 0.0, 0.0))
     rgb = world.render_true()
-    observations = TagDetector().detect(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)).observations
+    observations = TagDetector().detect(_gray(rgb)).observations
     assert observations == ()
     assert _estimate(world, rgb) == {}

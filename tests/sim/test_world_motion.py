@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
@@ -15,7 +16,7 @@ pytestmark = pytest.mark.sim
 
 
 @pytest.fixture(scope="module")
-def world(nominal: Scenario) -> World:
+def world(nominal: Scenario) -> Iterator[World]:
     w = World(nominal, seed=0, render=False)
     yield w
     w.close()

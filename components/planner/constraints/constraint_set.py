@@ -24,7 +24,10 @@ class Residual(NamedTuple):
 class Constraint(Protocol):
     """An equality constraint ``error(q) = 0`` on the robot configuration."""
 
-    name: str
+    @property
+    def name(self) -> str:
+        """Readable name (read-only, so frozen dataclasses satisfy the protocol)."""
+        ...
 
     def compute(self, model: pin.Model, data: pin.Data) -> Residual:
         """Residual at the configuration whose kinematics are in `data`.

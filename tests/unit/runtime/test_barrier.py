@@ -5,7 +5,7 @@ from __future__ import annotations
 import msgspec
 import pytest
 
-from bus_schemas import Header, JointCommand, JointState, Plan
+from bus_schemas import Header, JointCommand, JointState, ObjectPoses, Plan
 from bus_schemas.samples import SAMPLES
 from components.runtime import InputBuffer, InputSpec
 
@@ -65,9 +65,7 @@ def test_slower_producer_is_required_at_its_own_period() -> None:
     assert buf.waiting_for(50_000_000) == ["vision/object_poses"]
     buf.add(
         "vision/object_poses",
-        SAMPLES["vision.ObjectPoses/1"]().__class__(
-            header=Header(stamp_ns=0, seq=0, source="vision"), camera="head", frame="f"
-        ),
+        ObjectPoses(header=Header(stamp_ns=0, seq=0, source="vision"), camera="head", frame="f"),
     )
     assert buf.waiting_for(145_000_000) == []
     assert buf.waiting_for(150_000_000) == ["vision/object_poses"]

@@ -51,7 +51,7 @@ def rotation(axis: npt.ArrayLike, angle_rad: float) -> npt.NDArray[np.float64]:
     """Rotation matrix (3, 3) about ``axis`` by ``angle_rad``."""
     rvec = np.asarray(axis, dtype=np.float64)
     rvec = rvec / np.linalg.norm(rvec) * angle_rad
-    return cv2.Rodrigues(rvec)[0]
+    return np.asarray(cv2.Rodrigues(rvec)[0], dtype=np.float64)
 
 
 def transform(R: npt.ArrayLike, t: npt.ArrayLike) -> npt.NDArray[np.float64]:
@@ -80,8 +80,9 @@ def tag_texture(tag_id: int, margin_cells: float = 1.0) -> npt.NDArray[np.uint8]
     """Greyscale texture of one tag with a white margin; (n, n) uint8."""
     marker = _DICT.generateImageMarker(tag_id, MARKER_CELLS * CELL_TEXELS, borderBits=1)
     margin = round(margin_cells * CELL_TEXELS)
-    return cv2.copyMakeBorder(marker, margin, margin, margin, margin, cv2.BORDER_CONSTANT,
-                              value=255)
+    framed = cv2.copyMakeBorder(marker, margin, margin, margin, margin, cv2.BORDER_CONSTANT,
+                                value=255)
+    return np.asarray(framed, dtype=np.uint8)
 
 
 def tag_corners_3d(size_m: float) -> npt.NDArray[np.float64]:
@@ -138,7 +139,7 @@ def _texture_to_plane(tex: PlanarTexture) -> npt.NDArray[np.float64]:
 
 
 def _composite(
-    canvas: npt.NDArray[np.float64], tex: PlanarTexture, T_cam_plane: npt.NDArray[np.float64],
+    canvas: npt.NDArray[np.float32], tex: PlanarTexture, T_cam_plane: npt.NDArray[np.float64],
     K_hr: npt.NDArray[np.float64],
 ) -> None:
     """Draw ``tex`` into the supersampled ``canvas`` in place (painter's algorithm)."""
@@ -172,8 +173,8 @@ def render(camera: PinholeCamera, scene: Scene, supersample: int = 4) -> npt.NDA
     S = np.array([[s, 0.0, (s - 1) / 2.0], [0.0, s, (s - 1) / 2.0], [0.0, 0.0, 1.0]])
     K_hr = S @ camera.K
     h, w = camera.height_px, camera.width_px
-    canvas = cv2.resize(scene.background.astype(np.float32), (w * s, h * s),
-                        interpolation=cv2.INTER_NEAREST)
+    canvas = np.asarray(cv2.resize(scene.background.astype(np.float32), (w * s, h * s),
+                                   interpolation=cv2.INTER_NEAREST), dtype=np.float32)
     for tex, T in scene.planes:
         _composite(canvas, tex, T, K_hr)
     return canvas.reshape(h, s, w, s).mean(axis=(1, 3)).astype(np.float64)

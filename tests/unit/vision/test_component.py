@@ -205,6 +205,7 @@ def test_build_from_cli_config_and_bad_scenario() -> None:
         {"scenario": SCENARIO, "detector": {"decimation": 1}},
     )
     validate_spec(built.spec)
+    assert isinstance(built, VisionComponent)
     assert built.config.detector.decimation == 1
     with pytest.raises(ComponentError, match="no_such_file"):
         VisionComponent(VisionComponentConfig(scenario="no_such_file.toml"))

@@ -11,6 +11,10 @@ from . import synthetic as syn
 from .conftest import tag_map_of
 
 
+def _observation(tag_id: int, corners: list[list[int]]) -> vision.TagObservation:
+    return vision.TagObservation(tag_id, np.array(corners, dtype=np.float64))
+
+
 def _detect(cam, specs, T, rng, noise=2.0, blur=0.5, occluder=None, plate=(0.40, 0.16)):
     scene, truth = syn.object_scene(cam, specs, T, rng, plate_size_m=plate)
     img = syn.render(cam, scene)
@@ -113,7 +117,7 @@ def test_single_tag_at_sixty_degrees(cam, camera, rng) -> None:
 
 
 def test_unknown_and_foreign_tags_are_ignored(camera, plate_map) -> None:
-    obs = [vision.TagObservation(400, [[0, 0], [10, 0], [10, 10], [0, 10]])]
+    obs = [_observation(400, [[0, 0], [10, 0], [10, 10], [0, 10]])]
     assert vision.estimate_object_poses(obs, plate_map, camera) == ()
     assert vision.estimate_object_pose(obs, plate_map.tags_of("plate"), camera) is None
 
@@ -136,7 +140,7 @@ def test_bad_intrinsics_raise_invalid_input(K) -> None:
 def test_bad_distortion_and_tag_size_raise(camera) -> None:
     with pytest.raises(vision.InvalidInput, match="dist_coeffs"):
         vision.CameraModel(camera.K, np.zeros(3))
-    o = vision.TagObservation(1, [[0, 0], [10, 0], [10, 10], [0, 10]])
+    o = _observation(1, [[0, 0], [10, 0], [10, 10], [0, 10]])
     with pytest.raises(vision.InvalidInput, match="tag 1: size_m"):
         vision.estimate_tag_pose(o, 0.0, camera)
 

@@ -17,7 +17,8 @@ def test_lookup_by_id_and_by_object() -> None:
     tm = vision.TagMap((_placement(1, "part"), _placement(2, "drill"), _placement(5, "part")))
     assert tm.object_names == ("part", "drill")
     assert [p.tag_id for p in tm.tags_of("part")] == [1, 5]
-    assert tm.get(2).object_name == "drill"
+    drill = tm.get(2)
+    assert drill is not None and drill.object_name == "drill"
     assert tm.get(99) is None
     assert 5 in tm and 99 not in tm
 

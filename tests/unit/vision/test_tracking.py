@@ -9,6 +9,10 @@ from components import vision
 from . import synthetic as syn
 
 
+def _observation(tag_id: int, corners: list[list[int]]) -> vision.TagObservation:
+    return vision.TagObservation(tag_id, np.array(corners, dtype=np.float64))
+
+
 def _frames(cam, specs, poses, rng):
     out = []
     for T in poses:
@@ -37,7 +41,7 @@ def test_roi_tracking_matches_full_detection(cam, plate_specs, rng) -> None:
         assert _max_err(res.observations, truth) < 0.15
         assert abs(_max_err(res.observations, truth) - _max_err(full.observations, truth)) < 0.05
         state = res.tracking
-    assert state.frames_since_full == 4
+    assert state is not None and state.frames_since_full == 4
 
 
 def test_tracking_recovers_when_the_object_jumps(cam, plate_specs, rng) -> None:
@@ -99,8 +103,8 @@ def test_tracking_is_replayable_from_the_state_value(cam, plate_specs, rng) -> N
 
 
 def test_rois_are_grown_clipped_and_merged() -> None:
-    near = [vision.TagObservation(1, [[10, 10], [30, 10], [30, 30], [10, 30]]),
-            vision.TagObservation(2, [[40, 10], [60, 10], [60, 30], [40, 30]]),
-            vision.TagObservation(3, [[200, 200], [220, 200], [220, 220], [200, 220]])]
+    near = [_observation(1, [[10, 10], [30, 10], [30, 30], [10, 30]]),
+            _observation(2, [[40, 10], [60, 10], [60, 30], [40, 30]]),
+            _observation(3, [[200, 200], [220, 200], [220, 220], [200, 220]])]
     boxes = vision.compute_rois(tuple(near), 0.5, 4, (240, 320))
     assert boxes == [(0, 0, 75, 45), (186, 186, 235, 235)]

@@ -9,6 +9,7 @@ import msgspec
 import numpy as np
 import pytest
 import rerun as rr
+import rerun.blueprint as rrb
 from rerun.chunk import RrdReader
 
 from bus_schemas import GroundTruth, NamedPose, Plan, Pose
@@ -67,6 +68,7 @@ def test_camera_is_placed_at_the_true_camera_pose_of_its_image(recording, rrd_pa
     truth = {}
     for m in McapLog(recording).iter_messages(["sim/ground_truth"]):
         msg = m.decode()
+        assert isinstance(msg, GroundTruth)
         truth[msg.header.stamp_ns] = {o.name: o.pose for o in msg.objects}["camera:head"]
     logged = _rows(rrd_path, "world/camera/head", "Transform3D:translation")
     assert len(logged) == 21
@@ -126,8 +128,14 @@ def test_topics_not_shown_are_not_even_decoded(tmp_path):
     assert stats.rejected == 1 and not stats.counts
 
 
+def _children(item: rrb.Container | rrb.View) -> list[rrb.Container | rrb.View]:
+    assert isinstance(item, rrb.Container)
+    return list(item.contents)
+
+
 def test_one_error_plot_per_task_servoed_first():
     bp = default_blueprint(tasks=[("posture", False), (SERVO_TASK, True), ("base", False)],
                            servo_range_s=(1.0, 2.0))  # fmt: skip
-    names = [v.name for v in bp.root_container.contents[0].contents[1].contents]
+    servo_row = _children(_children(_children(bp.root_container)[0])[1])
+    names = [v.name for v in servo_row]
     assert names == [f"{SERVO_TASK} (servoed)", "base", "posture"]
