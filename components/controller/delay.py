@@ -17,7 +17,7 @@ only if L = I, i.e. it would carry the large base error into the propagation.
 
 from __future__ import annotations
 
-import itertools
+import bisect
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -83,6 +83,12 @@ def configuration_at(
 ) -> FloatArray | None:
     """q at `stamp_ns`, interpolated on the configuration manifold between history entries.
 
+    Args:
+        model: Robot model (for the interpolation).
+        history: Configurations sorted by stamp, oldest first (as `push_configuration`
+            keeps them).
+        stamp_ns: Time of the configuration wanted.
+
     Returns:
         The configuration, the oldest one if `stamp_ns` is older than the history, the newest
         one if it is newer; None for an empty history.
@@ -91,12 +97,18 @@ def configuration_at(
         return None
     if stamp_ns <= history[0].stamp_ns:
         return np.array(history[0].q)
-    for before, after in itertools.pairwise(history):
-        if before.stamp_ns <= stamp_ns <= after.stamp_ns:
-            span = after.stamp_ns - before.stamp_ns
-            alpha = 0.0 if span == 0 else (stamp_ns - before.stamp_ns) / span
-            return np.asarray(
-                pin.interpolate(model, np.array(before.q), np.array(after.q), alpha),
-                dtype=np.float64,
-            )
-    return np.array(history[-1].q)
+    # the first entry at or after stamp_ns (history is sorted, as push_configuration keeps
+    # it): the pair before it is the first pair that brackets stamp_ns
+    index = bisect.bisect_left(history, stamp_ns, key=_stamp)
+    if index == len(history):
+        return np.array(history[-1].q)
+    before, after = history[index - 1], history[index]
+    span = after.stamp_ns - before.stamp_ns
+    alpha = 0.0 if span == 0 else (stamp_ns - before.stamp_ns) / span
+    return np.asarray(
+        pin.interpolate(model, np.array(before.q), np.array(after.q), alpha), dtype=np.float64
+    )
+
+
+def _stamp(entry: StampedConfiguration) -> int:
+    return entry.stamp_ns

@@ -20,11 +20,18 @@ null-space projectors, u_k = u_{k−1} + (A_k P_{k−1})⁺ (b_k − A_k u_{k−
 
 At 12 variables the arithmetic is a few microseconds; what costs is the number of numpy and
 PIQP calls, so the code below keeps them few (one SVD per level, no stacking, PIQP solvers
-kept in an `HqpWorkspace`).
+kept in an `HqpWorkspace`), and calls LAPACK through the gufuncs behind `np.linalg.svd` and
+`np.linalg.solve` (`_svd`, `_solve`): the same routines, the same bits, without the ~4 µs of
+argument checks each public function spends. Likewise `x.dot(y)` replaces `x @ y` where x is
+contiguous (C or Fortran order) or a block of columns of a C-ordered array: the same BLAS
+call without the gufunc machinery, ~0.4 µs less each. `@` stays where x can be the
+transpose of such a block (Z.T, U[:, :k].T) or comes from the caller (A): `dot` copies that
+to C order first and so calls the other (transposed) BLAS kernel, which rounds otherwise.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
@@ -32,6 +39,7 @@ from typing import Literal, NamedTuple
 import numpy as np
 import numpy.typing as npt
 import piqp
+from numpy.linalg import _umath_linalg
 
 from components.controller.errors import InvalidControllerConfig, ShapeMismatch
 from components.controller.limits import Bounds
@@ -161,11 +169,11 @@ def solve_hqp(
     last = len(levels) - 1  # needs no null space
     if workspace is None:
         workspace = HqpWorkspace()
-    # candidate · [1, −1]ᵀ ≥ limits ⟺ lower − tol ≤ candidate ≤ upper + tol (one comparison)
-    limits = np.array((lower, -upper)) - config.bound_tolerance  # (2, nu)
+    tolerance = config.bound_tolerance
+    limits = (lower - tolerance, upper + tolerance)
     context = _Context(bounds, limits, config, workspace, config.damping * config.damping)
     u = np.minimum(np.maximum(0.0, lower), upper)
-    free = _Free(None, not u.any())
+    free = _Free(None, np.count_nonzero(u) == 0)
     ranks: list[int] = []
     qp_solves, failed = 0, []
     for k, (A, b) in enumerate(levels):
@@ -182,14 +190,51 @@ def solve_hqp(
     return HqpResult(u, tuple(ranks), qp_solves, tuple(failed))
 
 
-_SIGNS = np.array(((1.0,), (-1.0,)))
+def _svd(a: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """`np.linalg.svd(a)` (full matrices), bit for bit, without its per-call checks.
+
+    On a LAPACK failure the gufunc warns (invalid value) and fills its outputs with NaN: the
+    public function is then called to raise its `LinAlgError`.
+    """
+    U, s, Vt = _umath_linalg.svd_f(a, signature="d->ddd")
+    if not s.item(0) >= 0.0:  # NaN
+        U, s, Vt = np.linalg.svd(a)
+    return U, s, Vt
+
+
+def _solve(a: FloatArray, b: FloatArray) -> FloatArray:
+    """`np.linalg.solve(a, b)` for a vector b, bit for bit, without its per-call checks.
+
+    A singular a: the gufunc warns (invalid value) and returns NaN, then the public function
+    raises its `LinAlgError`.
+    """
+    x = _umath_linalg.solve1(a, b, signature="dd->d")
+    if not math.isfinite(x.item(0)):  # NaN from a singular a (or a non-finite b)
+        return np.asarray(np.linalg.solve(a, b), dtype=np.float64)
+    return x
+
+
+def _inside(u: FloatArray, limits: tuple[FloatArray, FloatArray]) -> bool:
+    """lower ≤ u ≤ upper elementwise (False for NaN); count_nonzero: cheaper than all()."""
+    lower, upper = limits
+    n = u.shape[0]
+    return np.count_nonzero(u >= lower) == n and np.count_nonzero(u <= upper) == n
+
+
+def _rank(s: FloatArray, tolerance: float) -> int:
+    """Number of singular values above `tolerance`; s is sorted decreasingly."""
+    values = s.tolist()
+    rank = len(values)
+    while rank and not values[rank - 1] > tolerance:
+        rank -= 1
+    return rank
 
 
 class _Context(NamedTuple):
     """What every level of one solve shares."""
 
     bounds: Bounds
-    limits: FloatArray  # (lower − bound_tolerance, −upper − bound_tolerance), (2, nu)
+    limits: tuple[FloatArray, FloatArray]  # (lower − bound_tolerance, upper + bound_tolerance)
     config: HqpConfig
     workspace: HqpWorkspace
     mu2: float  # damping²
@@ -244,34 +289,32 @@ def _solve_level(
         H = AZ.T @ AZ
         H.flat[:: r + 1] += mu2
         rhs = AZ.T @ residual
-        z = np.linalg.solve(H, rhs if x is None else rhs - mu2 * x)
-        candidate = u + (z if Z is None else Z @ z)
+        z = _solve(H, rhs if x is None else rhs - mu2 * x)
+        candidate = u + (z if Z is None else Z.dot(z))
         rank, next_free = min(AZ.shape), _Free(np.empty((u.shape[0], 0)), True)
     else:
-        U, s, Vt = np.linalg.svd(AZ)
+        U, s, Vt = _svd(AZ)
         k = s.shape[0]
-        tolerance = context.config.rank_tolerance
-        # s is sorted decreasingly: count only if the smallest does not lock a direction
-        rank = k if s.item(-1) > tolerance else int(np.count_nonzero(s > tolerance))
-        W = Vt.T if Z is None else Z @ Vt.T  # (nu, r): the right singular vectors in u
-        Ut_b = (U.T if U.shape[0] == k else U[:, :k].T) @ residual  # (k,)
+        rank = _rank(s, context.config.rank_tolerance)
+        W = Vt.T if Z is None else Z.dot(Vt.T)  # (nu, r): the right singular vectors in u
+        Ut_b = U.T.dot(residual) if U.shape[0] == k else U[:, :k].T @ residual  # (k,)
         if mu2 > 0.0:
             if x is not None:
-                Ut_b = Ut_b + s * (Vt[:k] @ x)
-            step = W[:, :k] @ (s / (s * s + mu2) * Ut_b)
-            u_perp = u if x is None else (u - x if Z is None else u - Z @ x)
+                Ut_b = Ut_b + s * Vt[:k].dot(x)
+            step = W[:, :k].dot(s / (s * s + mu2) * Ut_b)
+            u_perp = u if x is None else (u - x if Z is None else u - Z.dot(x))
             candidate = u_perp + step
             orthogonal = rank == k
         else:
-            candidate = u + W[:, :rank] @ (Ut_b[:rank] / s[:rank])
+            candidate = u + W[:, :rank].dot(Ut_b[:rank] / s[:rank])
             orthogonal = free.orthogonal
         next_free = _Free(W[:, rank:], orthogonal)
-    inside = bool((candidate * _SIGNS >= context.limits).all())  # False for NaN too
+    inside = _inside(candidate, context.limits)
     if context.config.solver != "piqp" and inside:
         return _LevelStep(candidate, next_free, rank, False, True)
     z_qp = _solve_qp(AZ, residual, u, x, Z, context)
     z = z_qp if z_qp is not None else np.zeros(AZ.shape[1])  # failed: contributes nothing
-    candidate = u + (z if Z is None else Z @ z)
+    candidate = u + (z if Z is None else Z.dot(z))
     candidate = np.minimum(np.maximum(candidate, context.bounds.lower), context.bounds.upper)
     return _LevelStep(candidate, _Free(next_free.Z, False), rank, True, z_qp is not None)
 

@@ -96,7 +96,11 @@ class TaskController:
             raise InvalidControllerConfig(f"task names must be unique and non-empty: {names}")
         self.space = ControlSpace.from_robot(robot, self.config.drive)
         self._tables = build_limit_tables(robot, self.space, self.config.limits)
+        self._input_shapes = ((robot.model.nq,), (robot.model.nq,), (robot.model.nv,))
         self._u_columns = np.array(self.space.v_index, dtype=np.intp)
+        # None when u is all of v (a free flyer): the Jacobians need no column selection
+        every_column = np.array_equal(self._u_columns, np.arange(self.space.nv))
+        self._restricted_columns = None if every_column else self._u_columns
         self._joint_u = np.array(self.space.joint_index, dtype=np.intp)
         self._base_u = np.array(self.space.base_index, dtype=np.intp)
         self._layouts = tuple(_level_layout(level) for level in self.levels)
@@ -141,7 +145,8 @@ class TaskController:
             ShapeMismatch: If q or the reference do not fit the model.
         """
         self._check_shapes(q, reference)
-        if not np.isfinite(np.concatenate((q, reference.q, reference.v))).all():
+        inputs = np.concatenate((q, reference.q, reference.v))
+        if np.count_nonzero(np.isfinite(inputs)) != inputs.shape[0]:  # cheaper than all()
             return state, self._zero_command("invalid_input")
         history = push_configuration(state.history, now_ns, q, self.config.history_ns)
         held = self._absorb(state.measurements, history, measurements, now_ns)
@@ -165,6 +170,9 @@ class TaskController:
         )
 
     def _check_shapes(self, q: FloatArray, reference: Reference) -> None:
+        shapes = tuple(getattr(a, "shape", None) for a in (q, reference.q, reference.v))
+        if shapes == self._input_shapes:
+            return  # arrays of the right shapes: the usual case, without np.shape's calls
         model = self.robot.model
         for what, array, size in (
             ("q", q, model.nq),
@@ -184,14 +192,16 @@ class TaskController:
         """Keep, per measured task, the newest usable measurement with q at its image time."""
         if not measurements:
             return held  # already one per task, sorted by task name
-        by_task = {h.task: h for h in held}
+        by_task, changed = {h.task: h for h in held}, False
         for m in measurements:
-            T = np.asarray(m.T_target_frame, dtype=np.float64)
-            if m.task not in self._measured or T.shape != (4, 4) or not np.all(np.isfinite(T)):
-                continue  # not for this controller, or unusable
+            if m.task not in self._measured:
+                continue  # not for this controller
             previous = by_task.get(m.task)
             if m.stamp_ns > now_ns or (previous is not None and m.stamp_ns <= previous.stamp_ns):
-                continue
+                continue  # from the future, or not newer (the same image, every tick)
+            T = np.asarray(m.T_target_frame, dtype=np.float64)
+            if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+                continue  # unusable
             q_image = configuration_at(self.robot.model, history, m.stamp_ns)
             if q_image is None:
                 continue
@@ -204,6 +214,9 @@ class TaskController:
                 q_image=tuple(q_image.tolist()),
                 correction=tuple(correction.homogeneous.ravel().tolist()),
             )
+            changed = True
+        if not changed:
+            return held
         return tuple(by_task[name] for name in sorted(by_task))
 
     def _propagate(
@@ -245,22 +258,24 @@ class TaskController:
             One `HqpLevel` per level, and (level, task, terms) for each task.
         """
         rows, all_terms = [], []
-        robot, columns = self.robot, self._u_columns
+        robot, columns, nu = self.robot, self._restricted_columns, self.space.nu
         for k, (m, layout) in enumerate(self._layouts):
             if len(layout) == 1:  # the usual case: no stacking
                 (entry,) = layout
                 terms = entry.task.compute_terms(robot, q, reference)
-                A, b = terms.jacobian.take(columns, axis=1), terms.desired_rate
-                if entry.weights is not None:
-                    A *= entry.weights[:, None]
-                    b = entry.weights * b
+                A, b = terms.jacobian, terms.desired_rate
+                if columns is not None:
+                    A = A.take(columns, axis=1)
+                if entry.weights is not None:  # not in place: A may be the terms' Jacobian
+                    A, b = A * entry.weights[:, None], entry.weights * b
                 all_terms.append((k, entry.task, terms))
                 rows.append(HqpLevel(A, b))
                 continue
-            A, b = np.empty((m, len(columns))), np.empty(m)
+            A, b = np.empty((m, nu)), np.empty(m)
             for entry in layout:
                 terms = entry.task.compute_terms(robot, q, reference)
-                A[entry.rows] = terms.jacobian.take(columns, axis=1)
+                J = terms.jacobian
+                A[entry.rows] = J if columns is None else J.take(columns, axis=1)
                 b[entry.rows] = terms.desired_rate
                 if entry.weights is not None:
                     A[entry.rows] *= entry.weights[:, None]
@@ -275,14 +290,15 @@ class TaskController:
         out = []
         for (k, task, t), entry in zip(terms, self._entries, strict=True):
             e = t.error.tolist()
+            # list comprehensions: faster than generators at this size, the same sums
             out.append(
                 TaskError(
-                    name=task.name,
-                    level=k,
-                    error=tuple(e),
-                    linear_norm=math.sqrt(sum(e[i] * e[i] for i in entry.linear_rows)),
-                    angular_norm=math.sqrt(sum(e[i] * e[i] for i in entry.angular_rows)),
-                    source="measured" if task.name in measured else "model",
+                    task.name,
+                    k,
+                    tuple(e),
+                    math.sqrt(sum([e[i] * e[i] for i in entry.linear_rows])),
+                    math.sqrt(sum([e[i] * e[i] for i in entry.angular_rows])),
+                    "measured" if task.name in measured else "model",
                 )
             )
         return tuple(out)

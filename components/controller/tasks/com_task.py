@@ -35,7 +35,7 @@ class ComTask(Task):
         super().__init__(name, gain)
         if not axes or any(a not in (0, 1, 2) for a in axes) or len(set(axes)) != len(axes):
             raise InvalidControllerConfig(f"task {name!r}: axes must be distinct in 0..2: {axes}")
-        self._axes = list(axes)
+        self._axes = np.array(axes, dtype=np.intp)  # for take: cheaper than a list index
         self._data = robot.model.createData()
 
     @property
@@ -44,10 +44,10 @@ class ComTask(Task):
 
     def compute_terms(self, robot: RobotModel, q: FloatArray, reference: Reference) -> TaskTerms:
         """Error, Jacobian (−J_com) and desired rate."""
-        model, data = robot.model, self._data
+        model, data, axes = robot.model, self._data, self._axes
         pin.centerOfMass(model, data, reference.q, reference.v)
-        com_ref = data.com[0][self._axes]
-        feedforward = data.vcom[0][self._axes]
+        com_ref = data.com[0].take(axes)
+        feedforward = data.vcom[0].take(axes)
         J_com = pin.jacobianCenterOfMass(model, data, q)  # also computes data.com[0] at q
-        error = com_ref - data.com[0][self._axes]
-        return TaskTerms(error, -J_com[self._axes], -self.gain * error - feedforward)
+        error = com_ref - data.com[0].take(axes)
+        return TaskTerms(error, -J_com.take(axes, axis=0), -self.gain * error - feedforward)

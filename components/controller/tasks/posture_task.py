@@ -42,6 +42,7 @@ class PostureTask(Task):
 
     def compute_terms(self, robot: RobotModel, q: FloatArray, reference: Reference) -> TaskTerms:
         """Error, Jacobian (−selection of the actuated velocities) and desired rate."""
-        error = reference.q[self._q_index] - q[self._q_index]
-        feedforward = reference.v[self._v_index]
+        q_index = self._q_index  # take: cheaper than indexing with an array, the same values
+        error = reference.q.take(q_index) - q.take(q_index)
+        feedforward = reference.v.take(self._v_index)
         return TaskTerms(error, self._J.copy(), -self.gain * error - feedforward)

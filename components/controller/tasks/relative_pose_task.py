@@ -107,10 +107,9 @@ class RelativePoseTask(Task):
         """T_target_frame(q) from the kinematic model."""
         model, data = robot.model, self._data
         pin.forwardKinematics(model, data, q)  # then only the frames used, not all of them
-        pin.updateFramePlacement(model, data, self._frame_id)
-        if self._target_id is not None:
-            pin.updateFramePlacement(model, data, self._target_id)
-        return self._target_placement().actInv(data.oMf[self._frame_id])
+        # updateFramePlacement returns the placement: cheaper than reading data.oMf[id]
+        T_world_frame = pin.updateFramePlacement(model, data, self._frame_id)
+        return self._target_placement(robot).actInv(T_world_frame)
 
     def compute_terms(self, robot: RobotModel, q: FloatArray, reference: Reference) -> TaskTerms:
         """Error log(T⁻¹ T*), its Jacobian and the desired rate (see `Task`)."""
@@ -122,10 +121,11 @@ class RelativePoseTask(Task):
         terms = compute_se3_error(T_current, T_ref, J_rel, nu_ref)
         return TaskTerms(terms.error, terms.jacobian, -self.gain * terms.error - terms.feedforward)
 
-    def _target_placement(self) -> pin.SE3:
+    def _target_placement(self, robot: RobotModel) -> pin.SE3:
+        """T_world_target; for a robot frame, at the joint placements in the task's data."""
         if self._target_id is None:
             return self._T_world_target
-        return self._data.oMf[self._target_id]
+        return pin.updateFramePlacement(robot.model, self._data, self._target_id)
 
     def _model_pose_and_jacobian(
         self, robot: RobotModel, q: FloatArray
@@ -133,13 +133,11 @@ class RelativePoseTask(Task):
         model, data = robot.model, self._data
         pin.computeJointJacobians(model, data, q)  # also the joint placements at q
         J_a = pin.getFrameJacobian(model, data, self._frame_id, _LOCAL)
+        T_world_a = pin.updateFramePlacement(model, data, self._frame_id)
         if self._target_id is None:
-            pin.updateFramePlacement(model, data, self._frame_id)
-            return self._T_world_target.actInv(data.oMf[self._frame_id]), J_a
+            return self._T_world_target.actInv(T_world_a), J_a
         J_b = pin.getFrameJacobian(model, data, self._target_id, _LOCAL)
-        pin.updateFramePlacement(model, data, self._frame_id)
-        pin.updateFramePlacement(model, data, self._target_id)
-        T_b_a = data.oMf[self._target_id].actInv(data.oMf[self._frame_id])
+        T_b_a = pin.updateFramePlacement(model, data, self._target_id).actInv(T_world_a)
         return T_b_a, relative_body_jacobian(T_b_a.inverse(), J_a, J_b)
 
     def _reference_pose_and_velocity(
@@ -150,11 +148,10 @@ class RelativePoseTask(Task):
             return as_se3(fixed, self.name), _ZERO_TWIST
         model, data = robot.model, self._data
         pin.forwardKinematics(model, data, reference.q, reference.v)
-        pin.updateFramePlacement(model, data, self._frame_id)
+        T_world_a = pin.updateFramePlacement(model, data, self._frame_id)
         nu_a = pin.getFrameVelocity(model, data, self._frame_id, _LOCAL).vector
         if self._target_id is None:
-            return self._T_world_target.actInv(data.oMf[self._frame_id]), nu_a
-        pin.updateFramePlacement(model, data, self._target_id)
+            return self._T_world_target.actInv(T_world_a), nu_a
+        T_b_a = pin.updateFramePlacement(model, data, self._target_id).actInv(T_world_a)
         nu_b = pin.getFrameVelocity(model, data, self._target_id, _LOCAL).vector
-        T_b_a = data.oMf[self._target_id].actInv(data.oMf[self._frame_id])
         return T_b_a, relative_body_velocity(T_b_a.inverse(), nu_a, nu_b)

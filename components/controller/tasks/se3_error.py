@@ -45,8 +45,9 @@ def compute_se3_error(
     M = T_current.actInv(T_reference)
     Jlog = pin.Jlog6(M)
     error = pin.log6(M).vector
-    jacobian = -Jlog @ (M.inverse().action @ J_current)
-    return Se3ErrorTerms(error, jacobian, Jlog @ nu_reference)
+    # .dot on the (C-ordered) 6x6 products: the BLAS call of @ without its gufunc overhead
+    jacobian = (-Jlog).dot(M.inverse().action @ J_current)
+    return Se3ErrorTerms(error, jacobian, Jlog.dot(nu_reference))
 
 
 def relative_body_jacobian(T_a_b: pin.SE3, J_a: FloatArray, J_b: FloatArray) -> FloatArray:

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any, TypeVar
 
 import msgspec
 import numpy as np
@@ -14,6 +16,7 @@ from bus_schemas import (
     Header,
     JointCommand,
     JointState,
+    Message,
     ObjectPose,
     ObjectPoses,
     Plan,
@@ -21,6 +24,7 @@ from bus_schemas import (
     Pose,
     Pose2D,
     SegmentActivation,
+    TaskError,
     TaskErrors,
     encode,
 )
@@ -35,6 +39,8 @@ from components.controller.component import ControllerComponent
 from components.controller.component_config import ControllerComponentConfig
 from components.runtime import ComponentError, Stepper, build_component
 from components.trajectory import Trajectory, trajectory_to_msg
+
+M = TypeVar("M")
 
 SCENARIO = str(Path(__file__).resolve().parents[3] / "scenarios" / "deburring.toml")
 TICK = 5_000_000  # 200 Hz
@@ -121,11 +127,11 @@ def _run(component, inboxes):
     return state, outs
 
 
-def _of(out, kind):
+def _of(out: Sequence[Message], kind: type[M]) -> list[M]:
     return [m for m in out if isinstance(m, kind)]
 
 
-def _errors(out) -> dict[str, object]:
+def _errors(out: Sequence[Message]) -> dict[str, TaskError]:
     (errors,) = _of(out, TaskErrors)
     return {e.name: e for e in errors.tasks}
 
@@ -136,7 +142,7 @@ def _servo_inboxes(component, q_true, odometry, ticks, plan, images=True, t_plan
     inboxes = []
     for k in range(ticks):
         now = LATENCY + k * TICK
-        inbox = [plan] if k == 0 else []
+        inbox: list[Message] = [plan] if k == 0 else []
         inbox += [
             _joint_state(component, now, joints, odometry),
             _activation(now, t_plan_s=t_plan_s, **kw),
@@ -184,7 +190,7 @@ def test_measurement_is_propagated_from_the_image_time_to_now(component) -> None
     for k in range(21):  # 0 .. 100 ms; the image of t = 0 is consumed at 100 ms
         now = k * TICK
         q_true = pin.integrate(robot.model, q_ref, arm_rate * now * 1e-9)
-        inbox = [plan] if k == 0 else []
+        inbox: list[Message] = [plan] if k == 0 else []
         inbox += [
             _joint_state(component, now, robot.split_q(q_true)[1], odometry),
             _activation(now),
@@ -205,7 +211,7 @@ def test_measurement_is_propagated_from_the_image_time_to_now(component) -> None
 def test_measured_task_only_on_approach_parts_and_not_in_open_loop(component) -> None:
     robot, plan = component.robot, _plan(component)
     q_ref = robot.compose_q(BASE, _posture(component))
-    cases = [
+    cases: list[tuple[dict[str, Any], bool]] = [
         ({"part": 0, "t_plan_s": 0.5}, False),
         ({"part": 1}, True),
         ({"part": 2}, True),
@@ -225,7 +231,8 @@ def test_measured_task_only_on_approach_parts_and_not_in_open_loop(component) ->
 def test_zero_command_on_stop_and_without_an_active_part(component) -> None:
     robot, plan = component.robot, _plan(component)
     q = pin.integrate(robot.model, robot.compose_q(BASE, _posture(component)), np.full(13, 0.05))
-    for kw in ({"stop": True}, {"part": -1}):
+    cases: tuple[dict[str, Any], ...] = ({"stop": True}, {"part": -1})
+    for kw in cases:
         _, outs = _run(component, _servo_inboxes(component, q, BASE, 2, plan, **kw))
         (command,) = _of(outs[-1], JointCommand)
         assert set(command.velocities_rad_s) == {0.0}

@@ -17,6 +17,7 @@ from components.controller import (
     configuration_at,
     push_configuration,
 )
+from components.controller.delay import StampedConfiguration
 
 from .helpers import homogeneous
 
@@ -127,11 +128,13 @@ def test_compute_command_is_a_pure_function_of_state_and_inputs(tiago_robot) -> 
 
 def test_history_keeps_the_horizon_and_interpolates(tiago_robot) -> None:
     robot = tiago_robot
-    history = ()
+    history: tuple[StampedConfiguration, ...] = ()
     for k in range(50):
         q, _ = _trajectory(robot, 0.01 * k)
         history = push_configuration(history, k * TICK_NS, q, keep_ns=100_000_000)
+    assert len(history) == 11  # ticks 39..49: the last 100 ms
     assert history[0].stamp_ns == 39 * TICK_NS and history[-1].stamp_ns == 49 * TICK_NS
     q_mid = configuration_at(robot.model, history, 45 * TICK_NS + TICK_NS // 4)
+    assert q_mid is not None
     expected = pin.interpolate(robot.model, np.array(history[6].q), np.array(history[7].q), 0.25)
     np.testing.assert_allclose(q_mid, expected, atol=1e-15)

@@ -118,3 +118,25 @@ def test_a_reused_workspace_gives_bit_identical_results(rng) -> None:
             fresh = solve_hqp(levels, bounds, config)
             assert reused.qp_solves == len(rows)
             np.testing.assert_array_equal(reused.u, fresh.u)
+
+
+def test_the_direct_lapack_calls_give_numpy_linalg_bit_for_bit(rng) -> None:
+    """`_svd` / `_solve` skip np.linalg's checks only: same LAPACK routines, same bits."""
+    from components.controller.hqp import _solve, _svd
+
+    for m, n in [(3, 12), (6, 10), (14, 38), (10, 4), (1, 1), (5, 5)]:
+        A = rng.standard_normal((m, n))
+        A[0] = 0.0  # a zero row, as a weighted-out one
+        for ours, theirs in zip(_svd(A), np.linalg.svd(A), strict=True):
+            assert ours.tobytes() == theirs.tobytes()
+    H = rng.standard_normal((6, 6))
+    H = H.T @ H + np.eye(6)
+    b = rng.standard_normal(6)
+    assert _solve(H, b).tobytes() == np.linalg.solve(H, b).tobytes()
+
+
+def test_a_singular_system_still_raises_linalg_error() -> None:
+    from components.controller.hqp import _solve
+
+    with pytest.warns(RuntimeWarning), pytest.raises(np.linalg.LinAlgError):
+        _solve(np.zeros((3, 3)), np.ones(3))

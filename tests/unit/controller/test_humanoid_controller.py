@@ -20,6 +20,7 @@ from bus_schemas import (
     Header,
     JointCommand,
     JointState,
+    Message,
     ObjectPose,
     ObjectPoses,
     Plan,
@@ -31,6 +32,7 @@ from bus_schemas import (
 )
 from components.controller.component import ControllerComponent
 from components.controller.component_config import ControllerComponentConfig
+from components.scenario.task import BoxFlipTask
 from components.trajectory import Trajectory, trajectory_to_msg
 
 ROOT = Path(__file__).resolve().parents[3]
@@ -94,8 +96,14 @@ def _sensors(component: ControllerComponent, q: np.ndarray, now: int) -> list:
     ]  # fmt: skip
 
 
+def _box_flip_task(component: ControllerComponent) -> BoxFlipTask:
+    task = component.scenario.task
+    assert isinstance(task, BoxFlipTask)
+    return task
+
+
 def _box_offset(component: ControllerComponent, dx: float, dyaw: float) -> np.ndarray:
-    T = component.scenario.task.box.pose.matrix()
+    T = _box_flip_task(component).box.pose.matrix()
     c, s = np.cos(dyaw), np.sin(dyaw)
     T[:3, :3] = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ T[:3, :3]
     T[0, 3] += dx
@@ -109,7 +117,7 @@ def _seen(component: ControllerComponent, q: np.ndarray, T_world_box, stamp_ns: 
     T_cam_world = np.linalg.inv(
         data.oMf[robot.frame_id(component.scenario.camera.frame)].homogeneous
     )
-    task = component.scenario.task
+    task = _box_flip_task(component)
     objects = tuple(
         ObjectPose(name, Pose.from_matrix(T_cam_world @ T), 0.1, 1)
         for name, T in (
@@ -152,7 +160,8 @@ def _closed_loop(component, plan, q, T_world_box, ticks, t_plan_of):
         now = k * TICK
         images[now] = q
         t_plan = t_plan_of(now)
-        inbox = ([plan] if k == 0 else []) + _sensors(component, q, now)
+        inbox: list[Message] = [plan] if k == 0 else []
+        inbox += _sensors(component, q, now)
         inbox.append(SegmentActivation(Header(now, k, "fsm"), 0, "approach", t_plan,
                                        plan_rate=1.0 if t_plan < APPROACH_S else 0.0))  # fmt: skip
         if now >= LATENCY and (now - LATENCY) % FRAME == 0:
@@ -178,7 +187,7 @@ def test_holding_half_sitting_with_zero_error_commands_nothing(component) -> Non
     q = _home(component)
     parts = (PlanPart(0.0, APPROACH_S, "approach", "approach", **GRASP),)
     plan = _plan(component, q, q, parts)
-    T_box = component.scenario.task.box.pose.matrix()
+    T_box = _box_flip_task(component).box.pose.matrix()
     history = _closed_loop(component, plan, q, T_box, 30, lambda now: 0.0)
     _, out = history[-1]
     (command,) = [m for m in out if isinstance(m, JointCommand)]
@@ -231,12 +240,13 @@ def _gripper_run(component, parts, activations):
     """Hold home under a plan of `parts`; activations (part, t_plan_s, stop) per tick."""
     q = _home(component)
     plan = _plan(component, q, q, parts)
-    T_box = component.scenario.task.box.pose.matrix()
+    T_box = _box_flip_task(component).box.pose.matrix()
     state, commands = component.initial_state(0), []
     for k, (part, t_plan, stop) in enumerate(activations):
         now = k * TICK
         kind = parts[part].kind if part >= 0 else ""
-        inbox = ([plan] if k == 0 else []) + _sensors(component, q, now)
+        inbox: list[Message] = [plan] if k == 0 else []
+        inbox += _sensors(component, q, now)
         inbox.append(SegmentActivation(Header(now, k, "fsm"), part, kind, t_plan, stop=stop))
         if k == 0:
             inbox.append(_seen(component, q, T_box, 0))

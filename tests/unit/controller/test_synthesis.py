@@ -43,6 +43,7 @@ def test_approach_insert_and_retreat_servo_the_gripper_on_the_handle(tiago_robot
         levels = build_controller(tiago_robot, kind, FRAMES)
         assert _kinds(levels) == [[BaseTrajectoryTask], [RelativePoseTask], [PostureTask]]
         task = levels[1][0]
+        assert isinstance(task, RelativePoseTask)
         assert task.measured and task.name == GRIPPER_IN_HANDLE and task.frame == "drill_tip"
 
 
@@ -50,6 +51,7 @@ def test_place_and_lift_servo_the_object_on_the_surface(tiago_robot) -> None:
     for kind in ("place", "lift"):
         levels = build_controller(tiago_robot, kind, FRAMES)
         task = levels[1][0]
+        assert isinstance(task, RelativePoseTask)
         assert task.measured and task.name == OBJECT_IN_SURFACE and task.frame == "arm_tool_link"
 
 
@@ -72,7 +74,8 @@ def test_humanoid_system_task_is_feet_and_centre_of_mass(talos_robot) -> None:
         [RelativePoseTask],
         [PostureTask],
     ]
-    assert [t.frame for t in levels[0][:2]] == ["left_sole_link", "right_sole_link"]
+    feet = [t for t in levels[0][:2] if isinstance(t, FramePoseTask)]
+    assert [t.frame for t in feet] == ["left_sole_link", "right_sole_link"]
 
 
 def test_unknown_kind_and_missing_frames_fail_clearly(tiago_robot) -> None:

@@ -38,6 +38,7 @@ def _simulate(controller, q, reference, steps, dt=DT):
         ref = reference(k * dt) if callable(reference) else reference
         state, command = controller.compute_command(state, q, ref, now_ns=k * 10_000_000)
         q = pin.integrate(controller.robot.model, q, command.v * dt)
+    assert command is not None, "no step simulated"
     return q, command
 
 
