@@ -150,15 +150,33 @@ def evaluate_box_flip(path: Path, scenario: Scenario) -> BoxFlipEvaluation:
             max_tilt_rad=max(tilts),
             fell=soles_off or (bool(margins) and min(margins) < 0.0),
         )
-    b = evaluation.box
-    evaluation.success = (
-        b.upside_down
-        and b.position_error_m <= MAX_POSITION_ERROR_M
-        and b.angle_error_rad <= MAX_ANGLE_ERROR_RAD
-        and bool(tilts)
-        and not evaluation.balance.fell
-    )
+    missed = _missed_criteria(evaluation.box, evaluation.balance, bool(tilts))
+    evaluation.success = not missed
+    if missed and not evaluation.failure:
+        evaluation.failure = "; ".join(missed)
     return evaluation
+
+
+def _missed_criteria(b: BoxResult, balance: BalanceResult, stood: bool) -> list[str]:
+    """The success criteria the run missed, each said in words (empty: it succeeded)."""
+    missed = []
+    if not b.upside_down:
+        missed.append("the box is not upside down")
+    if not b.position_error_m <= MAX_POSITION_ERROR_M:
+        missed.append(
+            f"the box is {b.position_error_m * 1e3:.1f} mm from its placement "
+            f"(max {MAX_POSITION_ERROR_M * 1e3:.0f})"
+        )
+    if not b.angle_error_rad <= MAX_ANGLE_ERROR_RAD:
+        missed.append(
+            f"the box is turned {np.degrees(b.angle_error_rad):.1f} deg from its placement "
+            f"(max {np.degrees(MAX_ANGLE_ERROR_RAD):.0f})"
+        )
+    if not stood:
+        missed.append("no humanoid state was recorded")
+    elif balance.fell:
+        missed.append("the robot fell")
+    return missed
 
 
 def format_box_flip_table(evaluation: BoxFlipEvaluation) -> str:

@@ -67,6 +67,10 @@ def test_a_box_left_lying_fails_and_the_balance_is_measured(tmp_path: Path) -> N
     assert 0.03 < balance.min_com_margin_m < 0.15  # half_sitting: ~9.5 cm inside
     assert evaluation.slip["slip_translation_m"] <= 0.02 + 1e-9
     assert "upside down False" in format_table(evaluation)
+    # the summary says which criteria were missed, in words
+    assert "the box is not upside down" in evaluation.failure
+    assert "deg from its placement (max 3)" in evaluation.failure
+    assert "the robot fell" not in evaluation.failure
 
 
 def test_a_box_upside_down_at_its_goal_on_a_standing_robot_succeeds(tmp_path: Path) -> None:
@@ -76,6 +80,7 @@ def test_a_box_upside_down_at_its_goal_on_a_standing_robot_succeeds(tmp_path: Pa
     assert evaluation.box.upside_down, evaluation
     assert evaluation.box.position_error_m < 2e-3 and evaluation.box.angle_error_rad < 0.01
     assert evaluation.success and "SUCCEEDED" in format_table(evaluation)
+    assert evaluation.failure == ""
 
 
 def test_box_result_thresholds_are_the_issues() -> None:
