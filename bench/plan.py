@@ -15,13 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
-from components.planner import build_problem, plan_task
+from components.planner import PlannedPath, PlanningProblem, build_problem, plan_task
 from components.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def tool_path_length(problem, plan, step_s: float = 0.02) -> float:
+def tool_path_length(problem: PlanningProblem, plan: PlannedPath, step_s: float = 0.02) -> float:
     """Length of the tool-tip path, in metres, sampled every `step_s`."""
     import pinocchio as pin
 
@@ -47,7 +47,7 @@ def main() -> None:
         t = time.perf_counter()
         result = plan_task(problem, seed)
         times.append(time.perf_counter() - t)
-        if result.ok:
+        if isinstance(result, PlannedPath):
             ok += 1
             lengths.append(tool_path_length(problem, result))
             print(

@@ -57,15 +57,17 @@ def _render(shader: str, bits: int, width: int, height: int, frames: int = 30) -
     set_camera_shader(shader, bits == 8)
     settings = CameraSettings("rgbd_rgb_optical_frame", width, height, 10.0, 45.0)
     standing = build_standing_scene(camera=settings)
+    camera = standing.camera
+    assert camera is not None  # built with camera settings
     standing.step()
     t0 = time.perf_counter()
-    capture_rgb(standing.scene, standing.camera)
+    capture_rgb(standing.scene, camera)
     first = time.perf_counter() - t0
     times = []
     for _ in range(frames):
         standing.step(100)
         t0 = time.perf_counter()
-        capture_rgb(standing.scene, standing.camera)
+        capture_rgb(standing.scene, camera)
         times.append(time.perf_counter() - t0)
     return {
         "shader": shader,

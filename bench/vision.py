@@ -19,6 +19,7 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import cast
 
 import cv2
 import numpy as np
@@ -44,8 +45,12 @@ def make_sequence(seed: int, n_frames: int, cam: syn.PinholeCamera) -> list[tupl
     frames = []
     for k in range(n_frames):
         s = k / max(1, n_frames - 1)
-        T = syn.facing_camera(1.0 + 0.03 * np.sin(2 * np.pi * s), axis, tilt0 + 0.1 * s,
-                            (0.06 * np.cos(2 * np.pi * s) - 0.03, 0.04 * s - 0.02))
+        T = syn.facing_camera(
+            1.0 + 0.03 * np.sin(2 * np.pi * s),
+            axis,
+            tilt0 + 0.1 * s,
+            (0.06 * np.cos(2 * np.pi * s) - 0.03, 0.04 * s - 0.02),
+        )
         scene, truth = syn.object_scene(cam, syn.plate_tags(TAG_SIZE_M, SPACING_M, IDS), T, rng)
         img = syn.finish(syn.render(cam, scene), rng, noise_sigma=2.0, blur_sigma_px=0.6)
         frames.append((img, T, truth))
@@ -56,14 +61,17 @@ def aruco_method(refinement: int, shift_px: float) -> Callable[[np.ndarray], Cor
     params = cv2.aruco.DetectorParameters()
     params.cornerRefinementMethod = refinement
     det = cv2.aruco.ArucoDetector(
-        cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11), params)
+        cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11), params
+    )
 
     def run(img: np.ndarray) -> Corners:
         corners, ids, _ = det.detectMarkers(img)
         if ids is None:
             return {}
-        return {int(i): c.reshape(4, 2).astype(np.float64) + shift_px
-                for c, i in zip(corners, ids.ravel(), strict=True)}
+        return {
+            int(i): c.reshape(4, 2).astype(np.float64) + shift_px
+            for c, i in zip(corners, ids.ravel(), strict=True)
+        }
 
     return run
 
@@ -72,10 +80,14 @@ def pupil_method() -> Callable[[np.ndarray], Corners]:
     det = pupil_apriltags.Detector(families="tag36h11")
 
     def run(img: np.ndarray) -> Corners:
+        # pupil's annotations are off: detect() returns a list of Detection, and their
+        # `corners` (declared None) are a (4, 2) array.
+        found = cast("list[pupil_apriltags.Detection]", det.detect(img))
         # measured: pupil's corners are (TR, TL, BL, BR) of the cv2.aruco marker image, with
         # pixel centres at +0.5
-        return {r.tag_id: r.corners[[1, 0, 3, 2]].astype(np.float64) - 0.5
-                for r in det.detect(img)}
+        return {
+            r.tag_id: np.asarray(r.corners)[[1, 0, 3, 2]].astype(np.float64) - 0.5 for r in found
+        }
 
     return run
 
@@ -96,8 +108,9 @@ def ours_method(tracking: bool) -> Callable[[np.ndarray], Corners]:
     return run
 
 
-def pose_errors(corners: Corners, T_true: np.ndarray, camera: vision.CameraModel,
-                tag_map: vision.TagMap) -> tuple[float, float, float]:
+def pose_errors(
+    corners: Corners, T_true: np.ndarray, camera: vision.CameraModel, tag_map: vision.TagMap
+) -> tuple[float, float, float]:
     """(plate position mm, plate orientation deg, single-tag position mm); nan if missing."""
     obs = [vision.TagObservation(i, c) for i, c in corners.items() if i in IDS]
     est = vision.estimate_object_pose(obs, tag_map.tags_of("plate"), camera)
@@ -110,13 +123,15 @@ def pose_errors(corners: Corners, T_true: np.ndarray, camera: vision.CameraModel
     if IDS[0] in corners:
         obs0 = vision.TagObservation(IDS[0], corners[IDS[0]])
         tag = vision.estimate_tag_pose(obs0, TAG_SIZE_M, camera)
-        T_tag = T_true @ tag_map.get(IDS[0]).T_object_tag
+        placement = tag_map.get(IDS[0])
+        assert placement is not None  # the map is built from IDS
+        T_tag = T_true @ placement.T_object_tag
         single = float(np.linalg.norm(tag.T_cam_tag[:3, 3] - T_tag[:3, 3]) * 1e3)
     return pos, rot, single
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--frames", type=int, default=30)
     ap.add_argument("--repeats", type=int, default=5)
@@ -126,8 +141,12 @@ def main() -> None:
         cv2.setNumThreads(args.threads)
     cam = syn.default_camera()
     camera = vision.CameraModel(cam.K)
-    tag_map = vision.TagMap(tuple(vision.TagPlacement(s.tag_id, "plate", s.size_m, s.T_object_tag)
-                             for s in syn.plate_tags(TAG_SIZE_M, SPACING_M, IDS)))
+    tag_map = vision.TagMap(
+        tuple(
+            vision.TagPlacement(s.tag_id, "plate", s.size_m, s.T_object_tag)
+            for s in syn.plate_tags(TAG_SIZE_M, SPACING_M, IDS)
+        )
+    )
     methods: dict[str, Callable[[np.ndarray], Corners]] = {
         "aruco default": aruco_method(cv2.aruco.CORNER_REFINE_NONE, 0.0),
         "aruco SUBPIX (cornerSubPix)": aruco_method(cv2.aruco.CORNER_REFINE_SUBPIX, 0.0),
@@ -149,24 +168,34 @@ def main() -> None:
                     corners = fn(img)
                     times[name].append(time.perf_counter() - t0)
                     if rep == 0:
-                        err = [np.linalg.norm(corners[i] - truth[i], axis=1).max()
-                               for i in IDS if i in corners]
+                        err = [
+                            np.linalg.norm(corners[i] - truth[i], axis=1).max()
+                            for i in IDS
+                            if i in corners
+                        ]
                         found = sum(i in corners for i in IDS)
                         cmax = max(err) if err else np.nan
-                        stats[name].append((found, cmax, *pose_errors(corners, T, camera,
-                                                                      tag_map)))
+                        stats[name].append((found, cmax, *pose_errors(corners, T, camera, tag_map)))
     report(times, stats, args, cam)
 
 
-def report(times: dict[str, list[float]], stats: dict[str, list[tuple[float, ...]]],
-           args: argparse.Namespace, cam: syn.PinholeCamera) -> None:
+def report(
+    times: dict[str, list[float]],
+    stats: dict[str, list[tuple[float, ...]]],
+    args: argparse.Namespace,
+    cam: syn.PinholeCamera,
+) -> None:
     n_frames = args.runs * args.frames
-    print(f"{cam.width_px}x{cam.height_px}, f = {cam.K[0, 0]:.1f} px, plate with two "
-          f"{TAG_SIZE_M * 100:.0f} cm tags {SPACING_M * 100:.0f} cm apart at ~1 m, noise 2 grey "
-          f"levels, blur 0.6 px; {args.runs} runs x {args.frames} frames x {args.repeats} "
-          f"repeats; cv2 threads {cv2.getNumThreads()}, pupil nthreads 1")
-    head = (f"{'method':30s} {'ms/frame':>9s} {'found':>7s} {'corner px':>10s} "
-            f"{'pos mm':>7s} {'p95':>6s} {'rot deg':>8s} {'1-tag mm':>9s}")
+    print(
+        f"{cam.width_px}x{cam.height_px}, f = {cam.K[0, 0]:.1f} px, plate with two "
+        f"{TAG_SIZE_M * 100:.0f} cm tags {SPACING_M * 100:.0f} cm apart at ~1 m, noise 2 grey "
+        f"levels, blur 0.6 px; {args.runs} runs x {args.frames} frames x {args.repeats} "
+        f"repeats; cv2 threads {cv2.getNumThreads()}, pupil nthreads 1"
+    )
+    head = (
+        f"{'method':30s} {'ms/frame':>9s} {'found':>7s} {'corner px':>10s} "
+        f"{'pos mm':>7s} {'p95':>6s} {'rot deg':>8s} {'1-tag mm':>9s}"
+    )
     print(head)
     print("-" * len(head))
     pupil_ms = 1e3 * float(np.median(times["pupil-apriltags"]))
@@ -176,13 +205,17 @@ def report(times: dict[str, list[float]], stats: dict[str, list[tuple[float, ...
         found = f"{int(a[:, 0].sum())}/{2 * n_frames}"
         med = np.nanmedian(a, axis=0)
         p95 = np.nanpercentile(a[:, 2], 95)
-        print(f"{name:30s} {ms:9.2f} {found:>7s} {med[1]:10.3f} {med[2]:7.3f} {p95:6.2f} "
-              f"{med[3]:8.3f} {med[4]:9.3f}")
+        print(
+            f"{name:30s} {ms:9.2f} {found:>7s} {med[1]:10.3f} {med[2]:7.3f} {p95:6.2f} "
+            f"{med[3]:8.3f} {med[4]:9.3f}"
+        )
     for name in ("ours, full frame", "ours, ROI tracking"):
         ratio = 1e3 * float(np.median(times[name])) / pupil_ms
         print(f"time ratio {name} / pupil-apriltags: {ratio:.2f}")
-    print("(corner px: median over frames of the worst corner; pos/rot: plate pose from all "
-          "corners; 1-tag: IPPE pose of one tag)")
+    print(
+        "(corner px: median over frames of the worst corner; pos/rot: plate pose from all "
+        "corners; 1-tag: IPPE pose of one tag)"
+    )
 
 
 if __name__ == "__main__":

@@ -27,7 +27,7 @@ SETTINGS = {
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(description=(__doc__ or "").split("\n")[0])
     p.add_argument("--recording", type=Path, default=None, help="a run's MCAP file")
     p.add_argument("--repeats", type=int, default=3)
     args = p.parse_args()

@@ -66,7 +66,7 @@ class Attachment:
 
 def _body(obj: sapien.Entity) -> sapien.physx.PhysxRigidDynamicComponent:
     body = obj.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
-    if body is None:
+    if not isinstance(body, sapien.physx.PhysxRigidDynamicComponent):  # None when missing
         raise SimError(f"object {obj.name!r} has no dynamic rigid body to attach")
     return body
 

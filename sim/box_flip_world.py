@@ -101,7 +101,7 @@ def _build_table(
     scene: sapien.Scene, surface: Surface, T_world: npt.NDArray[np.float64], assets: Path
 ) -> sapien.Entity:
     builder = scene.create_actor_builder()
-    half = [s / 2 for s in surface.size_m]
+    half = tuple(s / 2 for s in surface.size_m)
     builder.add_box_collision(sapien.Pose(), half)
     builder.add_box_visual(sapien.Pose(), half, material=_material(surface.color_rgb))
     add_tag_visuals(builder, surface.tags, assets)
@@ -110,18 +110,24 @@ def _build_table(
     return builder.build_static(name=surface.name)
 
 
+def _dynamic_body(entity: sapien.Entity) -> sapien.physx.PhysxRigidDynamicComponent:
+    body = entity.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
+    assert isinstance(body, sapien.physx.PhysxRigidDynamicComponent)
+    return body
+
+
 def _build_box(
     scene: sapien.Scene, box: MovableObject, T_world: npt.NDArray[np.float64], assets: Path
 ) -> sapien.Entity:
     builder = scene.create_actor_builder()
-    half = [s / 2 for s in box.size_m]
+    half = tuple(s / 2 for s in box.size_m)
     builder.add_box_collision(sapien.Pose(), half, density=box.mass_kg / math.prod(box.size_m))
     builder.add_box_visual(sapien.Pose(), half, material=_material(box.color_rgb))
     add_tag_visuals(builder, box.tags, assets)
     builder.collision_groups = list(groups.FREE_GROUPS)
     builder.set_initial_pose(to_sapien(T_world))
     entity = builder.build(name=box.name)
-    body = entity.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
+    body = _dynamic_body(entity)
     body.mass = box.mass_kg
     body.set_sleep_threshold(0.0)  # a sleeping box would not notice the table or a release
     return entity
@@ -183,7 +189,7 @@ class BoxFlipWorld(HeadCameraWorld):
         self.box = _build_box(
             self.scene, self.task.box, self.T_world_surface_true @ T_surface_box, self._assets
         )
-        self._box_body = self.box.find_component_by_type(sapien.physx.PhysxRigidDynamicComponent)
+        self._box_body = _dynamic_body(self.box)
         self._com_data = self.robot_model.model.createData()
         self.held: Attachment | None = None
         self.held_by: str | None = None
@@ -339,8 +345,8 @@ class BoxFlipWorld(HeadCameraWorld):
     def set_box_pose(self, T_world_box: npt.ArrayLike) -> None:
         """Teleport the box at rest (tests, resets)."""
         self.box.set_pose(to_sapien(T_world_box))
-        self._box_body.set_linear_velocity(np.zeros(3))
-        self._box_body.set_angular_velocity(np.zeros(3))
+        self._box_body.set_linear_velocity([0.0, 0.0, 0.0])
+        self._box_body.set_angular_velocity([0.0, 0.0, 0.0])
 
     # ---- sensors (with faults) --------------------------------------------------------
     def encoder_positions(self) -> npt.NDArray[np.float64]:

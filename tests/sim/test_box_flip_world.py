@@ -12,6 +12,7 @@ import pytest
 
 from components.robot_model import RobotModel, build_robot_model
 from components.scenario import Faults, Scenario, load_scenario
+from components.scenario.task import BoxFlipTask
 from sim.attachment import grasp_error
 from sim.box_flip_world import GRASP_ANGLE_TOLERANCE_RAD, BoxFlipWorld, raised_above_surface
 from sim.faults import sample_box_flip_faults
@@ -36,6 +37,12 @@ def _world(scenario: Scenario, talos: RobotModel, seed: int = 0, **kw: object) -
     return BoxFlipWorld(scenario, seed, robot_model=talos, **{"render": False, **kw})
 
 
+def _task(scenario: Scenario) -> BoxFlipTask:
+    task = scenario.task
+    assert isinstance(task, BoxFlipTask)
+    return task
+
+
 def _turn(axis: int, angle_rad: float) -> np.ndarray:
     """A 4x4 rotation about x (0), y (1) or z (2)."""
     c, s = math.cos(angle_rad), math.sin(angle_rad)
@@ -50,8 +57,9 @@ def test_box_rests_on_the_table_and_the_robot_stands(box_flip: Scenario, talos: 
     np.testing.assert_allclose(world.robot.joint_positions(), box_flip.robot.home, atol=1e-6)
     T_table, T_box = world.T_world_surface(), world.T_world_box()
     # Lying on the table's top face (within the float32 of a SAPIEN pose).
-    top = (np.linalg.inv(T_table) @ T_box)[2, 3] - box_flip.task.box.size_m[2] / 2
-    assert top == pytest.approx(box_flip.task.surface.top_z_m, abs=1e-5)
+    task = _task(box_flip)
+    top = (np.linalg.inv(T_table) @ T_box)[2, 3] - task.box.size_m[2] / 2
+    assert top == pytest.approx(task.surface.top_z_m, abs=1e-5)
     T_root = world.T_world_root()
     world.step(1000)  # 1 s
     assert np.linalg.norm(world.T_world_box()[:3, 3] - T_box[:3, 3]) < 0.002
@@ -81,7 +89,7 @@ def test_table_pose_fault_is_bounded_and_seeded(box_flip: Scenario, talos: Robot
     assert all(abs(dyaw) <= math.radians(fault.yaw_deg) for _, _, dyaw in offsets)
     assert max(math.hypot(dx, dy) for dx, dy, _ in offsets) > 0.9 * fault.translation_m
     assert sample_box_flip_faults(box_flip, 7) == sample_box_flip_faults(box_flip, 7)
-    nominal = box_flip.task.surface.pose.matrix()
+    nominal = _task(box_flip).surface.pose.matrix()
     poses = [_world(box_flip, talos, seed).T_world_surface() for seed in (3, 4)]
     for T, seed in zip(poses, (3, 4), strict=True):
         dx, dy, dyaw = sample_box_flip_faults(box_flip, seed).surface_offset
@@ -99,7 +107,7 @@ def _put_handle_at_gripper(world: BoxFlipWorld, T_grasp_handle: np.ndarray) -> N
 
 def test_grasp_closes_only_within_tolerance(box_flip: Scenario, talos: RobotModel) -> None:
     world = _world(box_flip, talos)
-    clearance = box_flip.task.box.handle("left").clearance_m
+    clearance = _task(box_flip).box.handle("left").clearance_m
     too_far = np.eye(4)
     too_far[:3, 3] = (0.0, 1.2 * clearance, 0.0)
     too_turned = _turn(2, 1.2 * GRASP_ANGLE_TOLERANCE_RAD)
@@ -122,7 +130,7 @@ def test_held_box_follows_the_gripper_with_the_slip(box_flip: Scenario, talos: R
     assert 0.0 < slip_rad <= math.radians(box_flip.faults.object_slip.rotation_deg) + 1e-9
     _put_handle_at_gripper(world, np.eye(4))
     assert world.close_gripper(GRIPPER, "left")
-    T_box_handle = box_flip.task.box.handle("left").pose.matrix()
+    T_box_handle = _task(box_flip).box.handle("left").pose.matrix()
 
     def held_handle() -> np.ndarray:  # the handle in the grasp frame
         return np.linalg.inv(world.T_world_grasp(GRIPPER)) @ world.T_world_box() @ T_box_handle
@@ -160,7 +168,7 @@ def test_held_box_drifts_slowly_along_the_sampled_direction_up_to_its_bound(
     assert slip.drift_m_s > 0.0
     _put_handle_at_gripper(world, np.eye(4))
     assert world.close_gripper(GRIPPER, "left")
-    T_box_handle = box_flip.task.box.handle("left").pose.matrix()
+    T_box_handle = _task(box_flip).box.handle("left").pose.matrix()
 
     def held_handle() -> np.ndarray:  # the handle in the grasp frame
         return np.linalg.inv(world.T_world_grasp(GRIPPER)) @ world.T_world_box() @ T_box_handle
@@ -188,11 +196,12 @@ def test_held_box_drifts_slowly_along_the_sampled_direction_up_to_its_bound(
 
 
 def test_a_slip_into_the_table_leaves_the_box_on_its_top(box_flip: Scenario) -> None:
-    surface = box_flip.task.surface
+    task = _task(box_flip)
+    surface = task.surface
     T_world_surface = surface.pose.matrix()
     top_z = T_world_surface[2, 3] + surface.size_m[2] / 2.0
-    size = box_flip.task.box.size_m
-    resting = box_flip.task.box.pose.matrix()
+    size = task.box.size_m
+    resting = task.box.pose.matrix()
     sunk = resting @ _turn(0, math.radians(6.0))
     sunk[2, 3] -= 0.008  # 8 mm down and turned: corners inside the table
     raised = raised_above_surface(sunk, size, T_world_surface, surface.size_m)
