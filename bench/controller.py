@@ -30,13 +30,16 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import statistics
 import time
 from collections.abc import Callable
+from typing import Literal
 
 import numpy as np
 import pinocchio as pin
 
 from bus_schemas import (
     Header,
+    JointCommand,
     JointState,
+    Message,
     ObjectPose,
     ObjectPoses,
     Plan,
@@ -51,6 +54,7 @@ from components.controller import (
     Measurement,
     PartFrames,
     Reference,
+    RelativePoseTask,
     TaskController,
     build_controller,
 )
@@ -93,7 +97,9 @@ class _Loop:
 
     def __init__(self, controller: TaskController, pinv: bool, clock: Callable[[], int]) -> None:
         self.controller, self.pinv, self.clock = controller, pinv, clock
-        self.task = controller.levels[1][0]
+        task = controller.levels[1][0]
+        assert isinstance(task, RelativePoseTask)  # the measured drill tip in the hole
+        self.task = task
         self.L = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, 0.05), np.array([0.04, -0.03, 0.0]))
         self.reset()
 
@@ -211,7 +217,7 @@ def _component_run(
             (0.0,) * len(joints),
             Pose2D(root[0] + 0.05, root[1], root[2]),
         )
-        inbox: list = [plan] if k == 0 else []
+        inbox: list[Message] = [plan] if k == 0 else []
         inbox += [js, SegmentActivation(Header(now, k, "fsm"), 0, "approach", now * 1e-9)]
         image = now - latency
         if image >= 0 and image % c.scenario.camera.period_ns == 0:
@@ -220,6 +226,7 @@ def _component_run(
         state, out = c.step(state, inbox, now)
         times.append((clock() - start) * 1e-3)
         command = out[0]
+        assert isinstance(command, JointCommand)  # the step's first message
         u = np.array(command.velocities_rad_s)
         v = np.r_[command.base_linear_m_s, 0.0, command.base_angular_rad_s, u]
         q = pin.integrate(robot.model, q, v * period * 1e-9)
@@ -246,7 +253,7 @@ def _stats(samples: list[float]) -> tuple[float, float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--ticks", type=int, default=2000)
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument(
@@ -267,7 +274,11 @@ def main() -> None:
         gripper_frame="drill_tip", T_world_handle=tuple(tuple(r) for r in hole.homogeneous)
     )
     levels = build_controller(robot, "approach", frames)
-    variants = (("hqp auto", "auto", False), ("hqp piqp", "piqp", False), ("pinv", "auto", True))
+    variants: tuple[tuple[str, Literal["auto", "piqp"], bool], ...] = (
+        ("hqp auto", "auto", False),
+        ("hqp piqp", "piqp", False),
+        ("pinv", "auto", True),
+    )
     loops = [
         _Loop(
             TaskController(robot, levels, ControllerConfig(hqp=HqpConfig(solver=solver))),

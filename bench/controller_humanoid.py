@@ -33,6 +33,7 @@ from bus_schemas import (
     Header,
     JointCommand,
     JointState,
+    Message,
     ObjectPose,
     ObjectPoses,
     Plan,
@@ -44,6 +45,7 @@ from bus_schemas import (
 from components.controller.component import ControllerComponent
 from components.controller.component_config import ControllerComponentConfig
 from components.controller.task_controller import TaskController
+from components.scenario.task import BoxFlipTask
 from components.trajectory import Trajectory, trajectory_to_msg
 
 SCENARIO = str(Path(__file__).resolve().parents[1] / "scenarios" / "box_flip.toml")
@@ -75,7 +77,7 @@ def _plan(c: ControllerComponent) -> Plan:
     return Plan(Header(0, 0, "planner"), 1, trajectory_to_msg(trajectory, names), (PART,))
 
 
-def _inputs(c: ControllerComponent, q: np.ndarray, now: int) -> list:
+def _inputs(c: ControllerComponent, q: np.ndarray, now: int) -> list[Message]:
     root, joints = c.robot.split_q(q)
     names = c.robot.spec.actuated_joints
     return [
@@ -86,7 +88,9 @@ def _inputs(c: ControllerComponent, q: np.ndarray, now: int) -> list:
     ]  # fmt: skip
 
 
-def _seen(c: ControllerComponent, q: np.ndarray, T_world_box: np.ndarray, stamp: int):
+def _seen(
+    c: ControllerComponent, q: np.ndarray, T_world_box: np.ndarray, stamp: int
+) -> ObjectPoses:
     data = c.robot.model.createData()
     pin.framesForwardKinematics(c.robot.model, data, q)
     T_cam_world = np.linalg.inv(data.oMf[c.robot.frame_id(c.scenario.camera.frame)].homogeneous)
@@ -123,7 +127,9 @@ def _run(c: ControllerComponent, ticks: int, clock: Callable[[], int]) -> tuple[
     """One closed-loop run: (library tick times, component step times), µs."""
     model = c.robot.model
     plan, q = _plan(c), _home(c)
-    T_box = c.scenario.task.box.pose.matrix()
+    task = c.scenario.task
+    assert isinstance(task, BoxFlipTask)  # the box-flip scenario
+    T_box = task.box.pose.matrix()
     T_box[0, 3] += 0.015
     yaw = np.radians(2.0)
     T_box[:3, :3] = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0],
@@ -136,7 +142,8 @@ def _run(c: ControllerComponent, ticks: int, clock: Callable[[], int]) -> tuple[
             now = k * TICK
             qs[now] = q
             t_plan = min(now * 1e-9, APPROACH_S)
-            inbox = ([plan] if k == 0 else []) + _inputs(c, q, now)
+            inbox: list[Message] = [plan] if k == 0 else []
+            inbox += _inputs(c, q, now)
             rate = 1.0 if t_plan < APPROACH_S else 0.0
             inbox.append(
                 SegmentActivation(Header(now, k, "fsm"), 0, "approach", t_plan, plan_rate=rate)
@@ -160,7 +167,7 @@ def _stats(samples: list[float]) -> tuple[float, float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--ticks", type=int, default=700)
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--clock", choices=("cpu", "wall"), default="cpu")

@@ -57,9 +57,21 @@ class EdgeTarget(NamedTuple):
 class EdgeTargets(Protocol):
     """The scenario task's edge targets (see the module docstring)."""
 
-    image_sets: tuple[tuple[str, ...], ...]  # objects seen together, tracked per image
-    seen_phrases: tuple[str, ...]  # per image set, for the measurement events
-    acts_grippers: bool  # grasps are made by closing a gripper (`controller/gripper`)
+    # read-only: the implementations' narrower inferred tuple types then satisfy them
+    @property
+    def image_sets(self) -> tuple[tuple[str, ...], ...]:
+        """Objects seen together, tracked per image."""
+        ...
+
+    @property
+    def seen_phrases(self) -> tuple[str, ...]:
+        """Per image set, for the measurement events."""
+        ...
+
+    @property
+    def acts_grippers(self) -> bool:
+        """Grasps are made by closing a gripper (`controller/gripper`)."""
+        ...
 
     def target(self, role: str, part: PlanPart, T_world_object: FloatArray | None) -> EdgeTarget:
         """The edge target of a part whose edge task is `role`.

@@ -49,13 +49,13 @@ class JointLayout:
         if position is None:
             return None, error
         odometry = joint_state.base_odometry
-        root = (
+        base_pose = (
             (0.0, 0.0, 0.0) if odometry is None else (odometry.x_m, odometry.y_m, odometry.yaw_rad)
         )
-        values = [*root, *(position[n] for n in self.joint_names)]
+        values = [*base_pose, *(position[n] for n in self.joint_names)]
         if not all(math.isfinite(x) for x in values):
             return None, "joint state has non-finite values"
-        return self.robot.compose_q(root, values[3:]), ""
+        return self.robot.compose_q(base_pose, values[3:]), ""
 
     def _free_flyer_configuration(
         self, joint_state: JointState, root: RootEstimate | None

@@ -13,6 +13,7 @@ from components.controller.errors import InvalidControllerConfig
 from components.robot_model import RobotModel
 
 FloatArray = npt.NDArray[np.float64]
+IndexArray = npt.NDArray[np.intp]
 
 
 @dataclass(frozen=True)
@@ -68,13 +69,13 @@ class LimitTables(NamedTuple):
     """Per-command constants of the bounds, computed once per robot."""
 
     speed: FloatArray  # (nu,) symmetric velocity bound
-    joint_u: FloatArray  # indices in u of the position-limited joints
-    joint_q: FloatArray  # their indices in q
+    joint_u: IndexArray  # indices in u of the position-limited joints
+    joint_q: IndexArray  # their indices in q
     q_min: FloatArray  # their lower limits, margin included
     q_max: FloatArray  # their upper limits, margin included
     # the same over all of u, so that the bounds take a few whole-vector operations:
     neg_speed: FloatArray  # (nu,) −speed
-    q_of_u: FloatArray  # (nu,) index in q of each command's joint (0 where none)
+    q_of_u: IndexArray  # (nu,) index in q of each command's joint (0 where none)
     q_min_of_u: FloatArray  # (nu,) q_min of each command's joint, −inf where none
     q_max_of_u: FloatArray  # (nu,) q_max of each command's joint, +inf where none
 
