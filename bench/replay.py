@@ -95,7 +95,7 @@ def report(path: Path, runs: int, extra_s: float, label: str) -> None:
 
 
 def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(description=(__doc__ or "").split("\n")[0])
     p.add_argument("--seconds", type=float, default=10.0)
     p.add_argument("--runs", type=int, default=5)
     p.add_argument("--recording", type=Path, default=None)

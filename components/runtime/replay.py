@@ -19,9 +19,19 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Final
 
-from bus_schemas import MESSAGE_TYPES, SchemaError, StepTrace, decode, encode, tag_of
+import msgspec
+
+from bus_schemas import (
+    MESSAGE_TYPES,
+    Message,
+    SchemaError,
+    StepTrace,
+    decode,
+    tag_of,
+)
+from bus_schemas.codec import ENCODER
 from components.recorder.reader import McapLog, RecordedMessage, RecordingError
 from components.runtime.contract import Component, ComponentError
 from components.runtime.loader import build_component
@@ -61,34 +71,45 @@ class ReplayOptions:
     until_ns: int | None = None
 
 
+# The codec's decoder, called without `decode`'s wrapper on the replay's hot path; a payload
+# it refuses goes through `decode` again, which raises the SchemaError naming the field.
+_DECODER: Final[msgspec.msgpack.Decoder[Message]] = msgspec.msgpack.Decoder(Message)
+_DECODE_ERRORS: Final = (msgspec.ValidationError, msgspec.DecodeError, UnicodeDecodeError)
+
+
 class InProcessExecutor:
     """Runs the component's steps in this process, with the live runner's `Stepper`."""
 
     def __init__(self, component: Component[Any], seed: int) -> None:
         self.stepper = Stepper(component)
         self.state = component.initial_state(seed)
+        self._tags: dict[type[Any], str] = {StepTrace: tag_of(StepTrace)}
 
     def run_step(
         self, index: int, trace: StepTrace, inbox: Sequence[RecordedMessage]
     ) -> list[NewOutput]:
         """Decode the recorded inbox, run one step, encode what it produced."""
         del index
-        items = []
-        for m in inbox:
-            try:
-                items.append((m.topic, decode(m.payload, key=m.topic)))
-            except SchemaError as exc:
-                raise ReplayError(f"cannot decode an input of the recording: {exc}") from None
+        try:
+            items = [(m.topic, _DECODER.decode(m.payload)) for m in inbox]
+        except _DECODE_ERRORS:
+            items = [(m.topic, _decode_input(m)) for m in inbox]
         result = self.stepper.run(self.state, items, trace.now_ns)
         self.state = result.state
-        outputs = [
-            NewOutput(t, tag_of(type(msg)), encode(msg), msg.header.stamp_ns, msg.header.seq)
-            for t, msg in result.published
-        ]
-        tr = result.trace
-        outputs.append(NewOutput(self.stepper.trace_topic, tag_of(StepTrace), encode(tr),
-                                 tr.now_ns, tr.header.seq))  # fmt: skip
+        tags, encode_ = self._tags, ENCODER.encode
+        outputs: list[NewOutput] = []
+        for topic, msg in (*result.published, (self.stepper.trace_topic, result.trace)):
+            tag = tags.get(type(msg)) or tags.setdefault(type(msg), tag_of(type(msg)))
+            header = msg.header
+            outputs.append(NewOutput(topic, tag, encode_(msg), header.stamp_ns, header.seq))
         return outputs
+
+
+def _decode_input(m: RecordedMessage) -> Message:
+    try:
+        return decode(m.payload, key=m.topic)
+    except SchemaError as exc:
+        raise ReplayError(f"cannot decode an input of the recording: {exc}") from None
 
 
 def open_log(path: Path) -> McapLog:
@@ -183,7 +204,7 @@ def replay_recording(path: Path, name: str, options: ReplayOptions | None = None
     record, seed = resolve_process(log, name, opts.sets)
     component = build_swapped(record)
     check_recording(log, topics_of(component))
-    notes = []
+    notes: list[str] = []
     if record.replay == "substitute":
         notes.append(f"{name} is marked replay = 'substitute': it may not reproduce its outputs")
     if opts.sets:

@@ -1,18 +1,30 @@
 """Comparing a replayed component's outputs with the recorded ones, (key, seq) by (key, seq).
 
 Outputs are matched on (topic, header seq): the `Stepper` numbers them exactly as live. Each
-pair is byte-compared; a differing pair is walked field by field (`replay_diff`) to find the
-first differing field. The first divergence is the one of the earliest step (and, within a
-step, the earliest output; the step trace comes last).
+pair is byte-compared; only a differing pair is decoded and walked field by field
+(`replay_diff`) to find the first differing field (or to find it equal within `atol`). The
+first divergence is the one of the earliest step (and, within a step, the earliest output; the
+step trace comes last).
 """
 
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 from components.runtime.replay_diff import FieldDiff, first_difference
+
+
+class NewOutput(NamedTuple):
+    """One message the replayed step produced (its step trace included, last)."""
+
+    topic: str
+    tag: str
+    payload: bytes
+    stamp_ns: int
+    seq: int
 
 
 class Divergence(NamedTuple):
@@ -48,14 +60,15 @@ class Comparison:
     """Accumulates the comparison of one replay."""
 
     atol: float = 0.0
-    identical: Counter[str] = field(default_factory=Counter)
-    differing: Counter[str] = field(default_factory=Counter)
-    unverified: Counter[str] = field(default_factory=Counter)
+    # lambdas rather than bare `Counter`/`dict`/`set`, so the type checker infers the item types
+    identical: Counter[str] = field(default_factory=lambda: Counter())
+    differing: Counter[str] = field(default_factory=lambda: Counter())
+    unverified: Counter[str] = field(default_factory=lambda: Counter())
     first: Divergence | None = None
-    _recorded: dict[tuple[str, int], _Pending] = field(default_factory=dict)
-    _new: dict[tuple[str, int], _Pending] = field(default_factory=dict)
-    _expected: dict[tuple[str, int], tuple[int, int]] = field(default_factory=dict)
-    _unseen: set[tuple[str, int]] = field(default_factory=set)
+    _recorded: dict[tuple[str, int], _Pending] = field(default_factory=lambda: {})
+    _new: dict[tuple[str, int], _Pending] = field(default_factory=lambda: {})
+    _expected: dict[tuple[str, int], tuple[int, int]] = field(default_factory=lambda: {})
+    _unseen: set[tuple[str, int]] = field(default_factory=lambda: set())
     _first_position: int = 0
 
     @property
@@ -70,13 +83,16 @@ class Comparison:
 
     def add_recorded(self, topic: str, seq: int, payload: bytes, stamp_ns: int) -> None:
         """A recorded output (or step trace) of the swapped component."""
-        self._unseen.discard((topic, seq))
-        new = self._new.pop((topic, seq), None)
-        order = self._expected.get((topic, seq), (1 << 62, 0))
+        key = (topic, seq)
+        self._unseen.discard(key)
+        new = self._new.pop(key, None)
         if new is None:
-            self._recorded[(topic, seq)] = _Pending(payload, stamp_ns, order)
+            order = self._expected.get(key, (1 << 62, 0))
+            self._recorded[key] = _Pending(payload, stamp_ns, order)
+        elif new.payload == payload:  # the common case: nothing to decode
+            self.identical[topic] += 1
         else:
-            self._compare(topic, seq, _Pending(payload, stamp_ns, order), new)
+            self._compare(topic, seq, payload, new)
 
     @property
     def waiting(self) -> bool:
@@ -87,15 +103,25 @@ class Comparison:
     def add_new(self, step: int, position: int, topic: str, seq: int, payload: bytes,
                 stamp_ns: int) -> None:  # fmt: skip
         """An output of the replayed step `step` (the step trace with the last position)."""
-        new = _Pending(payload, stamp_ns, (step, position))
-        recorded = self._recorded.pop((topic, seq), None)
-        if recorded is None:
-            self._new[(topic, seq)] = new
-        else:
-            self._compare(topic, seq, recorded, new)
+        self.add_new_outputs(step, [NewOutput(topic, "", payload, stamp_ns, seq)], position)
 
-    def _compare(self, topic: str, seq: int, recorded: _Pending, new: _Pending) -> None:
-        diff = first_difference(recorded.payload, new.payload, self.atol)
+    def add_new_outputs(self, step: int, outputs: Sequence[NewOutput], first: int = 0) -> None:
+        """The outputs of the replayed step `step`, in order (the step trace last); the
+        first one at position `first` in the step."""
+        recorded_of, identical = self._recorded.pop, self.identical
+        for position, (topic, _, payload, stamp_ns, seq) in enumerate(outputs, first):
+            recorded = recorded_of((topic, seq), None)
+            if recorded is None:
+                self._new[(topic, seq)] = _Pending(payload, stamp_ns, (step, position))
+            elif recorded.payload == payload:  # the common case: nothing to decode
+                identical[topic] += 1
+            else:
+                self._compare(
+                    topic, seq, recorded.payload, _Pending(payload, stamp_ns, (step, position))
+                )
+
+    def _compare(self, topic: str, seq: int, recorded: bytes, new: _Pending) -> None:
+        diff = first_difference(recorded, new.payload, self.atol)
         if diff is None:
             self.identical[topic] += 1
         else:

@@ -63,3 +63,15 @@ def test_bad_config_names_the_field() -> None:
         build_component("components.demo:PController", {"gain_per_s": "fast"})
     with pytest.raises(ComponentError, match="cannot import"):
         build_component("components.nope:Thing")
+
+
+def test_a_non_message_output_is_an_error_after_messages_too() -> None:
+    class Sloppy(PController):
+        def step(self, state, inbox, now_ns):  # type: ignore[override]
+            state, outputs = super().step(state, inbox, now_ns)
+            return state, [*outputs, *(["oops"] if now_ns else [])]
+
+    stepper = Stepper(Sloppy(PControllerConfig()))
+    stepper.run(None, [("sim/joint_state", js(0, 0, 0.0))], now_ns=0)  # learns the topic
+    with pytest.raises(ComponentError, match="non-message 'oops'"):
+        stepper.run(None, [("sim/joint_state", js(1, 1, 0.0))], now_ns=1)
