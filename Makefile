@@ -43,7 +43,7 @@ bench: setup
 # [tool.pyright] in pyproject.toml). The variable skips pyright's check for a newer release.
 lint: setup
 	$(PY) -m ruff check .
-	PYRIGHT_PYTHON_IGNORE_WARNINGS=1 $(VENV)/bin/pyright
+	PYRIGHT_PYTHON_IGNORE_WARNINGS=1 $(VENV)/bin/pyright -p .
 
 # Regenerates the golden samples (message bytes and small recordings): explicit, reviewed, never in CI.
 golden: setup
