@@ -29,6 +29,7 @@ from components.controller.tasks import (
     BaseTrajectoryTask,
     ComTask,
     FramePoseTask,
+    ModelPass,
     PostureTask,
     RelativePoseTask,
     Task,
@@ -134,10 +135,11 @@ def build_controller(
     if part_kind not in EDGE_KIND_ROLES:
         raise UnknownEdgeKind(part_kind, EDGE_KIND_ROLES)
     levels = []
+    model_pass = ModelPass(robot.model)  # one kinematics pass at q for all the pose tasks
     for role in EDGE_KIND_ROLES[part_kind]:
         if open_loop and role in (GRIPPER_IN_HANDLE, OBJECT_IN_SURFACE):
             continue
-        level = _build_role(robot, role, frames, gains, humanoid)
+        level = _build_role(robot, role, frames, gains, humanoid, model_pass)
         if level:
             levels.append(level)
     return tuple(levels)
@@ -149,11 +151,12 @@ def _build_role(
     frames: PartFrames,
     gains: SynthesisGains,
     humanoid: HumanoidFrames,
+    model_pass: ModelPass,
 ) -> tuple[Task, ...]:
     if role == "posture":
         return (PostureTask(robot, gain=gains.posture),)
     if role == "system":
-        return _system_tasks(robot, gains, humanoid)
+        return _system_tasks(robot, gains, humanoid, model_pass)
     if role == GRIPPER_IN_HANDLE:
         frame, target, what = frames.gripper_frame, frames.T_world_handle, "gripper/handle"
     else:
@@ -162,13 +165,19 @@ def _build_role(
         raise InvalidControllerConfig(f"role {role!r} needs the {what} frames, got {frames}")
     return (
         RelativePoseTask(
-            robot, role, frame, T_world_target=_matrix(target), measured=True, gain=gains.edge
+            robot,
+            role,
+            frame,
+            T_world_target=_matrix(target),
+            measured=True,
+            gain=gains.edge,
+            model_pass=model_pass,
         ),
     )
 
 
 def _system_tasks(
-    robot: RobotModel, gains: SynthesisGains, humanoid: HumanoidFrames
+    robot: RobotModel, gains: SynthesisGains, humanoid: HumanoidFrames, model_pass: ModelPass
 ) -> tuple[Task, ...]:
     if robot.spec.base == "planar":
         return (BaseTrajectoryTask(robot, gain=gains.system, lateral_gain=gains.base_lateral),)
@@ -179,6 +188,7 @@ def _system_tasks(
                 f"foot_{name}",
                 name,
                 row_gains=humanoid.sole_gains,
+                model_pass=model_pass,
             )
             for name in humanoid.feet
         )

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from components.controller.errors import InvalidControllerConfig
+from components.controller.tasks.model_pass import ModelPass
 from components.controller.tasks.relative_pose_task import RelativePoseTask
 from components.controller.tasks.task import FloatArray, Reference, TaskTerms
 from components.robot_model import RobotModel
@@ -27,6 +28,7 @@ class FramePoseTask(RelativePoseTask):
         *,
         gain: float = 1.0,
         row_gains: tuple[float, float, float, float, float, float] | None = None,
+        model_pass: ModelPass | None = None,
     ) -> None:
         """Build the task.
 
@@ -36,8 +38,10 @@ class FramePoseTask(RelativePoseTask):
             frame: Robot frame whose world pose is controlled.
             gain: λ, in 1/s, of every row (when `row_gains` is None).
             row_gains: λ of each row, in 1/s (x, y, z, rx, ry, rz in the frame).
+            model_pass: The kinematics pass at q shared with the controller's other pose
+                tasks; one of its own when None.
         """
-        super().__init__(robot, name, frame, gain=gain)
+        super().__init__(robot, name, frame, gain=gain, model_pass=model_pass)
         self._row_gains: FloatArray | None = None
         if row_gains is not None:
             gains = np.asarray(row_gains, dtype=np.float64)

@@ -27,6 +27,7 @@ class PostureTask(Task):
         self._v_index = np.array(robot.actuated_v_index, dtype=np.intp)
         self._J = np.zeros((len(self._v_index), robot.model.nv))  # (n_act, nv)
         self._J[np.arange(len(self._v_index)), self._v_index] = -1.0
+        self._J.flags.writeable = False  # the same matrix every tick: shared, not copied
 
     @property
     def dim(self) -> int:
@@ -45,4 +46,4 @@ class PostureTask(Task):
         q_index = self._q_index  # take: cheaper than indexing with an array, the same values
         error = reference.q.take(q_index) - q.take(q_index)
         feedforward = reference.v.take(self._v_index)
-        return TaskTerms(error, self._J.copy(), -self.gain * error - feedforward)
+        return TaskTerms(error, self._J, -self.gain * error - feedforward)

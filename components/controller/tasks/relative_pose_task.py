@@ -13,6 +13,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from components.controller.errors import ShapeMismatch, UnknownTaskFrame
+from components.controller.tasks.model_pass import ModelPass
 from components.controller.tasks.se3_error import (
     compute_se3_error,
     relative_body_jacobian,
@@ -67,6 +68,7 @@ class RelativePoseTask(Task):
         T_world_target: npt.ArrayLike | None = None,
         measured: bool = False,
         gain: float = 1.0,
+        model_pass: ModelPass | None = None,
     ) -> None:
         """Build the task.
 
@@ -79,6 +81,8 @@ class RelativePoseTask(Task):
             measured: Take the current value from `Reference.measurements[name]` (a 4x4
                 matrix or a `pin.SE3`).
             gain: λ, in 1/s.
+            model_pass: The kinematics pass at q shared with the other pose tasks of the
+                controller; one of its own when None.
         """
         super().__init__(name, gain)
         self.measured = measured
@@ -89,7 +93,8 @@ class RelativePoseTask(Task):
         self._T_world_target = (
             pin.SE3.Identity() if T_world_target is None else as_se3(T_world_target, name)
         )
-        self._data = robot.model.createData()
+        self._data = robot.model.createData()  # for the reference pass (q_ref, v_ref)
+        self._model_pass = ModelPass(robot.model) if model_pass is None else model_pass
 
     @property
     def dim(self) -> int:
@@ -105,11 +110,12 @@ class RelativePoseTask(Task):
 
     def compute_model_pose(self, robot: RobotModel, q: FloatArray) -> pin.SE3:
         """T_target_frame(q) from the kinematic model."""
-        model, data = robot.model, self._data
-        pin.forwardKinematics(model, data, q)  # then only the frames used, not all of them
+        data = self._model_pass.at(q)
         # updateFramePlacement returns the placement: cheaper than reading data.oMf[id]
-        T_world_frame = pin.updateFramePlacement(model, data, self._frame_id)
-        return self._target_placement(robot).actInv(T_world_frame)
+        T_world_frame = pin.updateFramePlacement(robot.model, data, self._frame_id)
+        if self._target_id is None:
+            return self._T_world_target.actInv(T_world_frame)
+        return pin.updateFramePlacement(robot.model, data, self._target_id).actInv(T_world_frame)
 
     def compute_terms(self, robot: RobotModel, q: FloatArray, reference: Reference) -> TaskTerms:
         """Error log(T⁻¹ T*), its Jacobian and the desired rate (see `Task`)."""
@@ -121,17 +127,10 @@ class RelativePoseTask(Task):
         terms = compute_se3_error(T_current, T_ref, J_rel, nu_ref)
         return TaskTerms(terms.error, terms.jacobian, -self.gain * terms.error - terms.feedforward)
 
-    def _target_placement(self, robot: RobotModel) -> pin.SE3:
-        """T_world_target; for a robot frame, at the joint placements in the task's data."""
-        if self._target_id is None:
-            return self._T_world_target
-        return pin.updateFramePlacement(robot.model, self._data, self._target_id)
-
     def _model_pose_and_jacobian(
         self, robot: RobotModel, q: FloatArray
     ) -> tuple[pin.SE3, FloatArray]:
-        model, data = robot.model, self._data
-        pin.computeJointJacobians(model, data, q)  # also the joint placements at q
+        model, data = robot.model, self._model_pass.at(q)
         J_a = pin.getFrameJacobian(model, data, self._frame_id, _LOCAL)
         T_world_a = pin.updateFramePlacement(model, data, self._frame_id)
         if self._target_id is None:

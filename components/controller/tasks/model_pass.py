@@ -1,0 +1,42 @@
+"""One joint-Jacobian pass of the model at q, shared by the pose tasks of one controller.
+
+A humanoid's controller has several pose tasks at the same q (both soles, the edge task), and
+a measured task is asked for its model pose (to carry the measurement to now) and then for its
+terms at the same q. Each used to run `computeJointJacobians` on its own data; they now read
+one pass. The pass is a cache, not state: a hit leaves in `data` exactly what a new pass at
+the same q would (every joint placement and Jacobian column is overwritten by a pass), and a
+frame's placement and Jacobian read from it are bit for bit those of a pass of its own.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+FloatArray = npt.NDArray[np.float64]
+
+
+class ModelPass:
+    """The data of `pin.computeJointJacobians` at the last q asked for.
+
+    The joint placements of that pass are those of `forwardKinematics` at q, bit for bit, so
+    poses read from it equal the poses of a plain kinematics pass.
+    """
+
+    def __init__(self, model: pin.Model) -> None:
+        self._model = model
+        self._data = model.createData()
+        self._key: bytes | None = None  # q's bytes: q may be a new array with the same values
+
+    def at(self, q: FloatArray) -> pin.Data:
+        """The model's data with joint placements and Jacobians at q.
+
+        Read it at once (frame placements, frame Jacobians): the next call with another q
+        overwrites it.
+        """
+        key = q.tobytes()
+        if key != self._key:
+            pin.computeJointJacobians(self._model, self._data, q)
+            self._key = key
+        return self._data
