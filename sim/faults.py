@@ -8,6 +8,7 @@ faults do not depend on how many frames came before or which were rendered.
 
 from __future__ import annotations
 
+import functools
 import math
 import zlib
 from dataclasses import dataclass
@@ -127,9 +128,30 @@ def apply_image_faults(
             out[r0:r1, c0:c1] = OCCLUSION_GREY
     noise = scenario.faults.image_noise
     if noise.enabled and noise.sigma > 0.0:
-        n = rng_for(seed, 2, frame_index).normal(0.0, noise.sigma, size=out.shape)
-        out = np.clip(np.rint(out + n), 0, 255).astype(np.uint8)
+        draws = rng_for(seed, 2, frame_index).integers(0, 1 << 16, out.shape, dtype=np.uint16)
+        noisy = rounded_gaussian_table(noise.sigma).take(draws)  # int16: room below 0
+        noisy += out
+        out = np.clip(noisy, 0, 255, out=noisy).astype(np.uint8)
     return out
+
+
+@functools.cache
+def rounded_gaussian_table(sigma: float) -> npt.NDArray[np.int16]:
+    """Inverse CDF of round(N(0, σ²)) on 2¹⁶ equally likely 16-bit draws.
+
+    A pixel of integer value x with Gaussian noise, rounded to an integer, is x + round(n):
+    so the noise is drawn as integers. A table lookup on 16-bit draws costs ~4 ms a 640×480
+    frame, where drawing float64 normals and rounding them took ~25 ms. The table is
+    symmetric (its mean is exactly 0); it gives each integer k its probability to within
+    2⁻¹⁶ and cuts the tails at ≈ 4.3 σ.
+    """
+    half = np.arange(1 << 15)
+    u = (half + 0.5) / (1 << 16)  # the lower half of the draws, mirrored for the upper
+    k_max = math.ceil(10.0 * sigma) + 1
+    ks = np.arange(-k_max, 1)
+    cdf = np.array([0.5 * math.erfc(-(k + 0.5) / (sigma * math.sqrt(2.0))) for k in ks])
+    lower = ks[np.searchsorted(cdf, u)]  # smallest k with P(round(n) <= k) >= u
+    return np.concatenate((lower, -lower[::-1])).astype(np.int16)
 
 
 @dataclass(frozen=True)

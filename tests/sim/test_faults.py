@@ -20,7 +20,7 @@ from components.scenario import (
     TagOcclusion,
     ToolOffsetFault,
 )
-from sim.faults import apply_image_faults, frame_dropped, sample_faults
+from sim.faults import apply_image_faults, frame_dropped, rounded_gaussian_table, sample_faults
 
 pytestmark = pytest.mark.sim
 PRISMATIC = (True,) + (False,) * 9
@@ -114,3 +114,15 @@ def test_tag_occlusion_window_in_world(nominal: Scenario) -> None:
     s = _with(nominal, tag_occlusions=(TagOcclusion(None, 0, 1.0, 2.0),))
     assert active_occlusions(s, 0.5) == [] and len(active_occlusions(s, 1.5)) == 1
     assert active_occlusions(s, 2.0) == []
+
+
+@pytest.mark.parametrize("sigma", [0.5, 2.0, 7.0])
+def test_image_noise_is_the_rounded_gaussian_of_sigma(sigma: float) -> None:
+    table = rounded_gaussian_table(sigma)
+    assert table.shape == (1 << 16,) and int(table.sum()) == 0  # symmetric: no bias
+    for k in range(-3, 4):
+        exact = 0.5 * (
+            math.erfc(-(k + 0.5) / (sigma * math.sqrt(2)))
+            - math.erfc(-(k - 0.5) / (sigma * math.sqrt(2)))
+        )
+        assert np.mean(table == k) == pytest.approx(exact, abs=2.0 / (1 << 16))
