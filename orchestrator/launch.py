@@ -56,20 +56,27 @@ class RunWatch:
     stalled: str = ""
     progress: ProgressBar = field(default_factory=lambda: ProgressBar(sys.stderr))
     last_progress: float = field(default_factory=time.monotonic)
-    last_tick_ns: dict[str, int] = field(default_factory=dict)
+    # each component's last step trace, decoded only to name a laggard: decoding ~800
+    # traces a simulated second cost the launcher a tenth of a core
+    last_trace: dict[str, tuple[str, bytes]] = field(default_factory=dict)
 
     def on_trace(self, topic: str, payload: bytes) -> None:
-        component = topic.split("/", 1)[0]
-        msg = decode(payload, key=topic)
-        self.last_tick_ns[component] = getattr(msg, "now_ns", 0)
+        self.last_trace[topic.split("/", 1)[0]] = (topic, payload)
         self.last_progress = time.monotonic()
+
+    def last_tick_ns(self) -> dict[str, int]:
+        """The tick of each component's last step."""
+        return {
+            component: getattr(decode(payload, key=topic), "now_ns", 0)
+            for component, (topic, payload) in self.last_trace.items()
+        }
 
     def check_stall(self, timeout_s: float) -> bool:
         """True (and names the laggard) when no component has stepped for `timeout_s`: a
         component that stopped answering keeps its liveliness token but stalls the barrier."""
         if time.monotonic() - self.last_progress < timeout_s:
             return False
-        ticking = {c: t for c, t in self.last_tick_ns.items() if c != "planner"}
+        ticking = {c: t for c, t in self.last_tick_ns().items() if c != "planner"}
         laggard = min(ticking, key=lambda c: ticking[c]) if ticking else "planner"
         self.stalled = f"{laggard} stopped answering (no step for {timeout_s:.0f} s)"
         return True
