@@ -17,6 +17,9 @@ log = logging.getLogger(__name__)
 NAME = "recorder"
 QUIET_S = 0.3
 MAX_DRAIN_S = 5.0
+# Idle wait between looks at the FIFO: it holds 65,536 samples, so nothing is lost while the
+# recorder sleeps; at 0.5 ms the idle recorder used 8 % of a core, at 5 ms 1 %.
+IDLE_S = 0.005
 
 
 class Recorder:
@@ -42,7 +45,7 @@ class Recorder:
             bus.declare_alive(NAME)
             while not self._stop.is_set():
                 if not self._drain(writer, samples):
-                    time.sleep(0.0005)
+                    time.sleep(IDLE_S)
                 writer.maybe_flush()
             self._drain_until_quiet(writer, samples)
         finally:
