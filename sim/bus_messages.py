@@ -25,6 +25,7 @@ from bus_schemas import (
     from_numpy,
 )
 from components.runtime.contract import stamp
+from components.scenario.objects import Part
 from sim.base import PlanarPose
 from sim.box_flip_world import BoxFlipWorld
 from sim.ground_truth import ToolContact
@@ -60,16 +61,37 @@ def object_poses(world: World) -> tuple[NamedPose, ...]:
     """True world poses: the bit tip, the tool, the part, each hole (``hole:<name>``), the
     camera's optical frame (``camera:head``)."""
     s = world.scenario
-    frames = [
+    moving = (
         (s.tool.tip_frame, world.T_world_tip()),
         (s.tool.name, world.T_world_tool()),
-        (s.part.name, s.part.pose.matrix()),
-        *((f"hole:{h.name}", s.part.T_world_hole(h.name)) for h in s.part.holes),
-        (f"camera:{CAMERA_NAME}", world.T_world_camera()),
+    )
+    tip, tool = (NamedPose(name=n, frame=WORLD_FRAME, pose=Pose.from_matrix(T)) for n, T in moving)
+    camera = NamedPose(
+        f"camera:{CAMERA_NAME}", WORLD_FRAME, Pose.from_matrix(world.T_world_camera())
+    )
+    return (tip, tool, *_part_poses(s.part), camera)
+
+
+# id(part) -> (part, its poses); the part is kept so that its id cannot be reused. By
+# identity: hashing the (frozen, nested) part every tick cost more than the conversion.
+_PART_POSES: dict[int, tuple[Part, tuple[NamedPose, ...]]] = {}
+
+
+def _part_poses(part: Part) -> tuple[NamedPose, ...]:
+    """The part and its holes, which stand still: converted once per part, not every tick
+    (a sixth of the simulator's own time per tick without rendering)."""
+    cached = _PART_POSES.get(id(part))
+    if cached is not None and cached[0] is part:
+        return cached[1]
+    frames = [
+        (part.name, part.pose.matrix()),
+        *((f"hole:{h.name}", part.T_world_hole(h.name)) for h in part.holes),
     ]
-    return tuple(
+    poses = tuple(
         NamedPose(name=name, frame=WORLD_FRAME, pose=Pose.from_matrix(T)) for name, T in frames
     )
+    _PART_POSES[id(part)] = (part, poses)
+    return poses
 
 
 def _contact(tool: str, contact: ToolContact) -> Contact:
