@@ -7,7 +7,6 @@ import numpy as np
 from components.controller.errors import InvalidControllerConfig
 from components.controller.tasks.model_pass import ModelPass
 from components.controller.tasks.relative_pose_task import RelativePoseTask
-from components.controller.tasks.task import FloatArray, Reference, TaskTerms
 from components.robot_model import RobotModel
 
 
@@ -42,19 +41,10 @@ class FramePoseTask(RelativePoseTask):
                 tasks; one of its own when None.
         """
         super().__init__(robot, name, frame, gain=gain, model_pass=model_pass)
-        self._row_gains: FloatArray | None = None
         if row_gains is not None:
             gains = np.asarray(row_gains, dtype=np.float64)
             if gains.shape != (6,) or not np.all(np.isfinite(gains)) or np.any(gains < 0.0):
                 raise InvalidControllerConfig(
                     f"task {name!r}: row_gains must be 6 finite gains >= 0, got {row_gains}"
                 )
-            self._row_gains = gains
-
-    def compute_terms(self, robot: RobotModel, q: FloatArray, reference: Reference) -> TaskTerms:
-        """As `RelativePoseTask`, with each row's desired rate at its own gain."""
-        terms = super().compute_terms(robot, q, reference)
-        if self._row_gains is None:
-            return terms
-        rate = terms.desired_rate - (self._row_gains - self.gain) * terms.error
-        return TaskTerms(terms.error, terms.jacobian, rate)
+            self._rate_gain = gains

@@ -95,6 +95,8 @@ class RelativePoseTask(Task):
         )
         self._data = robot.model.createData()  # for the reference pass (q_ref, v_ref)
         self._model_pass = ModelPass(robot.model) if model_pass is None else model_pass
+        # λ of the desired rate: the task's gain, or one per row (see `FramePoseTask`)
+        self._rate_gain: float | FloatArray = self.gain
 
     @property
     def dim(self) -> int:
@@ -125,7 +127,8 @@ class RelativePoseTask(Task):
         if self.measured and self.name in reference.measurements:
             T_current = as_se3(reference.measurements[self.name], self.name)
         terms = compute_se3_error(T_current, T_ref, J_rel, nu_ref)
-        return TaskTerms(terms.error, terms.jacobian, -self.gain * terms.error - terms.feedforward)
+        rate = -self._rate_gain * terms.error - terms.feedforward
+        return TaskTerms(terms.error, terms.jacobian, rate)
 
     def _model_pose_and_jacobian(
         self, robot: RobotModel, q: FloatArray

@@ -176,5 +176,5 @@ def test_a_sole_task_with_row_gains_gives_each_row_its_own_rate(rng) -> None:
     for row, gain in enumerate(gains):
         plain = FramePoseTask(robot, "sole", "left_sole_link", gain=gain)
         expected = plain.compute_terms(robot, q, reference)
-        np.testing.assert_allclose(terms.desired_rate[row], expected.desired_rate[row])
+        assert terms.desired_rate[row] == expected.desired_rate[row]  # the same arithmetic
         np.testing.assert_array_equal(terms.jacobian, expected.jacobian)
