@@ -29,6 +29,8 @@ from components.planner.constraints.balance import support_margin
 from components.planner.projector import JointBounds, project
 from components.planner.result import PlannedPath, PlanPart
 from components.scenario import load_scenario
+from components.scenario.objects import Tag
+from components.scenario.settings import CameraSettings
 from components.scenario.task import BoxFlipTask
 from components.trajectory import trajectory_from_msg
 
@@ -202,3 +204,59 @@ def test_the_posture_pull_moves_along_the_constraints_towards_the_posture(flip: 
     before = np.linalg.norm(pin.difference(m, p.q_start, q))
     after = np.linalg.norm(pin.difference(m, p.q_start, out.q))
     assert after < before - 1e-3
+
+
+def _tags_in_view(
+    T_world_camera: npt.NDArray[np.float64],
+    T_world_object: npt.NDArray[np.float64],
+    tags: tuple[Tag, ...],
+    camera: CameraSettings,
+    margin_px: float = 5.0,
+) -> int:
+    """How many of an object's tags the head camera sees whole and from their front.
+
+    Occlusion (by a hand) is not modelled: the servo's vision copes with a hidden tag as long
+    as one stays in view, and the scenario puts tags where the hands do not go.
+    """
+    fx, fy, cx, cy = camera.intrinsics()
+    T_camera_world = np.linalg.inv(T_world_camera)
+    seen = 0
+    for tag in tags:
+        T_camera_tag = T_camera_world @ T_world_object @ tag.pose.matrix()
+        h = tag.size_m / 2
+        corners = np.array([[-h, -h, 0, 1], [h, -h, 0, 1], [h, h, 0, 1], [-h, h, 0, 1]])
+        p = (T_camera_tag @ corners.T)[:3]
+        facing = T_camera_tag[:3, 2] @ -T_camera_tag[:3, 3] > 0.0  # the face looks at us
+        if not facing or np.any(p[2] < 0.05):
+            continue
+        u, v = fx * p[0] / p[2] + cx, fy * p[1] / p[2] + cy
+        inside_u = np.all((u >= margin_px) & (u <= camera.width_px - 1 - margin_px))
+        inside_v = np.all((v >= margin_px) & (v <= camera.height_px - 1 - margin_px))
+        seen += bool(inside_u and inside_v)
+    return seen
+
+
+def test_the_tags_a_servoed_part_measures_stay_in_the_head_cameras_view(flip: Flip) -> None:
+    """Approach parts measure the box (its tags), place parts the box and the table: at every
+    20 ms of those parts at least one tag of each is whole in the nominal head image."""
+    p, plan, m = flip.problem, flip.plan, flip.problem.model
+    scenario = load_scenario(SCENARIO)
+    task = scenario.task
+    assert isinstance(task, BoxFlipTask)
+    data = m.createData()
+    T_table = task.surface.pose.matrix()
+    fewest: dict[tuple[str, str], int] = {}
+    for part in (q for q in plan.parts if q.kind in ("approach", "place")):
+        for t in np.arange(part.t_start_s, part.t_end_s + 1e-9, DT_S):
+            pin.framesForwardKinematics(m, data, plan.trajectory.evaluate(m, float(t)).q)
+            T_camera = data.oMf[p.camera_frame_id].homogeneous
+            held = part.kind == "place"
+            T_box = _box_in_hand(p, data, part) if held else p.placements["start"]
+            seen = {"box": _tags_in_view(T_camera, T_box, task.box.tags, scenario.camera)}
+            if held:
+                seen["table"] = _tags_in_view(T_camera, T_table, task.surface.tags, scenario.camera)
+            for what, n in seen.items():
+                key = (part.kind, what)
+                fewest[key] = min(fewest.get(key, n), n)
+    assert set(fewest) == {("approach", "box"), ("place", "box"), ("place", "table")}
+    assert min(fewest.values()) >= 1, fewest
