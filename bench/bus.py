@@ -2,19 +2,23 @@
 
 Prints medians over several runs. Goals (issue 2): tick round trip ≤ 150 µs, joint-state
 encode+decode ≤ 5 µs, recorder ≥ 100,000 small messages/s and ≥ 300 MB/s of images with zero
-drops. `--only codec|tick|recorder` runs one part.
+drops. `--only codec|tick|recorder` runs one part; `--split` adds the CPU time each process of
+the tick bench spends per tick.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import secrets
 import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import timeit
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -52,8 +56,14 @@ def bench_codec(runs: int) -> float:
     return statistics.median(per_run)
 
 
-def bench_tick_round_trip(runs: int, ticks: int) -> float:
-    """Median over runs of (wall time of the run) / ticks, sim <-> controller, 10 joints."""
+def bench_tick_round_trip(
+    runs: int, ticks: int, cpu: list[dict[str, float]] | None = None
+) -> float:
+    """Median over runs of (wall time of the run) / ticks, sim <-> controller, 10 joints.
+
+    Args:
+        cpu: If given, gets one entry per run: CPU seconds per tick of each process.
+    """
     per_tick = []
     for _ in range(runs):
         with tempfile.TemporaryDirectory() as tmp:
@@ -65,13 +75,55 @@ def bench_tick_round_trip(runs: int, ticks: int) -> float:
                 config_overrides={"sim": {"joints": 10}},
             )
             with Launcher(plan) as launcher:
+                sampler = CpuSampler(launcher) if cpu is not None else None
                 launcher.wait_exit(["sim", "controller"], timeout_s=600)
             stamps = [
                 m.log_time_ns
                 for m in McapLog(launcher.recording).iter_messages(["sim/joint_state"])
             ]
-        per_tick.append((stamps[-1] - stamps[0]) / (len(stamps) - 1) * 1e-9)
+        tick_s = (stamps[-1] - stamps[0]) / (len(stamps) - 1) * 1e-9
+        per_tick.append(tick_s)
+        if sampler is not None and cpu is not None:
+            cpu.append({n: rate * tick_s for n, rate in sampler.rates().items()})
     return statistics.median(per_tick)
+
+
+def cpu_seconds(pid: int) -> float | None:
+    """User + system CPU time of a running process; None once it has exited."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+class CpuSampler:
+    """Samples the CPU time of a run's processes (and this one, the router) every 50 ms while
+    the sim and controller run, from a thread of its own."""
+
+    def __init__(self, launcher: Launcher) -> None:
+        self._pids = {n: p.pid for n, p in launcher.processes.procs.items()}
+        self._pids["router"] = os.getpid()
+        self._samples: list[tuple[float, dict[str, float | None]]] = []
+        self._thread = threading.Thread(target=self._run, args=(launcher,), daemon=True)
+        self._thread.start()
+
+    def _run(self, launcher: Launcher) -> None:
+        while any(launcher.processes.exit_code(n) is None for n in ("sim", "controller")):
+            self._samples.append(
+                (time.monotonic(), {n: cpu_seconds(p) for n, p in self._pids.items()})
+            )
+            time.sleep(0.05)
+
+    def rates(self) -> Mapping[str, float]:
+        """CPU seconds per second of each process, from a fifth into the run (start-up done)
+        to its last sample with every process still running."""
+        self._thread.join()
+        whole = [(t, c) for t, c in self._samples if all(v is not None for v in c.values())]
+        if len(whole) < 10:
+            return {}
+        (t0, c0), (t1, c1) = whole[len(whole) // 5], whole[-1]
+        return {n: ((c1[n] or 0.0) - (c0[n] or 0.0)) / (t1 - t0) for n in c0}
 
 
 def bench_recorder(n: int, payload: bytes, topic: str) -> tuple[float, int]:
@@ -114,11 +166,13 @@ def main() -> None:
     p.add_argument("--ticks", type=int, default=4000)
     p.add_argument("--only", choices=("codec", "tick", "recorder"), default=None,
                    help="run only this part of the bench")  # fmt: skip
+    p.add_argument("--split", action="store_true",
+                   help="also print the CPU time per tick of each process")  # fmt: skip
     args = p.parse_args()
     if args.only in (None, "codec"):
         report_codec(args.runs)
     if args.only in (None, "tick"):
-        report_tick(args.runs, args.ticks)
+        report_tick(args.runs, args.ticks, args.split)
     if args.only in (None, "recorder"):
         report_recorder(args.runs)
 
@@ -129,12 +183,18 @@ def report_codec(runs: int) -> None:
     )
 
 
-def report_tick(runs: int, ticks: int) -> None:
-    rtt = bench_tick_round_trip(runs, ticks)
+def report_tick(runs: int, ticks: int, split: bool = False) -> None:
+    cpu: list[dict[str, float]] | None = [] if split else None
+    rtt = bench_tick_round_trip(runs, ticks, cpu)
     print(
         f"barrier tick round trip sim->controller->sim: {rtt * 1e6:.0f} µs median of {runs} "
         f"runs of {ticks} ticks (goal ≤ 150)"
     )
+    if cpu:
+        names = sorted({n for run in cpu for n in run})
+        per_process = {n: statistics.median(run[n] for run in cpu if n in run) for n in names}
+        shares = ", ".join(f"{n} {s * 1e6:.0f}" for n, s in per_process.items())
+        print(f"  CPU time per tick, µs (median of runs, middle of each run): {shares}")
 
 
 def report_recorder(runs: int) -> None:

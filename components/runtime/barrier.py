@@ -64,8 +64,10 @@ class InputBuffer:
             # Every policy takes only what is due (stamped at or before t - lag): a message
             # that arrived early waits for its tick, so the inbox does not depend on arrival
             # timing (a plan stamped 0 that arrives before tick 0 still goes to tick `lag`).
-            limit = now_ns - spec.lag_ns
             pending = self._pending[topic]
+            if not pending:
+                continue
+            limit = now_ns - spec.lag_ns
             due = [m for m in pending if m.header.stamp_ns <= limit]
             if len(due) < len(pending):
                 self._pending[topic] = deque(m for m in pending if m.header.stamp_ns > limit)

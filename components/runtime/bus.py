@@ -98,6 +98,27 @@ class SampleQueue:
         return limit
 
 
+class TopicQueue:
+    """Payloads of one topic, waiting in a Zenoh-side FIFO that the caller's own thread empties:
+    no Python callback thread, so one thread hand-off less per message than `Bus.subscribe`."""
+
+    def __init__(
+        self, subscriber: zenoh.Subscriber[zenoh.handlers.Handler[zenoh.Sample]], topic: str
+    ) -> None:
+        self._sub = subscriber
+        self.topic = topic
+
+    def try_take(self) -> bytes | None:
+        """The oldest waiting payload, or None if none is waiting."""
+        sample = self._sub.try_recv()
+        return None if sample is None else sample.payload.to_bytes()
+
+    def take(self) -> bytes:
+        """Block until a payload arrives. The wait runs the process's signal handlers: one that
+        raises ends it with that exception."""
+        return self._sub.recv().payload.to_bytes()
+
+
 class Bus:
     """An open Zenoh session scoped to one run."""
 
@@ -107,14 +128,20 @@ class Bus:
         self.session = zenoh.open(zenoh_config(cfg))
         self._entities: list[object] = []
 
-    def publisher(self, topic: str) -> Callable[[bytes], None]:
-        """A function that publishes payloads on a topic of the run."""
+    def publisher(self, topic: str, express: bool = True) -> Callable[[bytes], None]:
+        """A function that publishes payloads on a topic of the run.
+
+        Args:
+            express: Send each payload at once (what a peer waits for). False: it joins the
+                link's current batch, which leaves with the next express message or as soon as
+                the sending thread gets to it (bulk topics are never express).
+        """
         bulk = topic in BULK_TOPICS
         pub = self.session.declare_publisher(
             self.cfg.key(topic),
             congestion_control=zenoh.CongestionControl.BLOCK,
             priority=zenoh.Priority.DATA_LOW if bulk else zenoh.Priority.REAL_TIME,
-            express=not bulk,
+            express=express and not bulk,
         )
         self._entities.append(pub)
         # the bound method itself (no wrapper on the hot path); zenoh's stub has no return type
@@ -140,6 +167,15 @@ class Bus:
         )
         self._entities.append(sub)
         return SampleQueue(sub, len(self.cfg.key("")))
+
+    def topic_queue(self, topic: str, capacity: int = 65536) -> TopicQueue:
+        """A FIFO subscriber on one topic of the run. A full FIFO blocks the transport
+        (back-pressure), it never drops."""
+        sub = self.session.declare_subscriber(
+            self.cfg.key(topic), zenoh.handlers.FifoChannel(capacity)
+        )
+        self._entities.append(sub)
+        return TopicQueue(sub, topic)
 
     def declare_alive(self, component: str) -> None:
         """Declare this component's liveliness token (gone when the process dies)."""

@@ -2,16 +2,17 @@
 
 It decodes samples into the input buffer, runs every tick whose barrier is satisfied (or one
 step per message for an event-driven component), publishes the stamped outputs and the step
-trace, and counts everything. A malformed message is logged, counted, published as a fault
-and dropped; the component keeps running. SIGINT/SIGTERM stop it cleanly (exit 0); an
-exception inside `step` publishes a fault and exits non-zero.
+trace, and counts everything. Each input has a Zenoh FIFO that the main thread empties itself;
+when nothing is waiting it blocks on the input the next tick waits for (no callback thread and
+no hand-off between threads: in lockstep, every hop costs the round trip a wake-up). A
+malformed message is logged, counted, published as a fault and dropped; the component keeps
+running. SIGINT/SIGTERM stop it cleanly (exit 0); an exception inside `step` publishes a fault
+and exits non-zero.
 """
 
 from __future__ import annotations
 
 import logging
-import os
-import queue
 import signal
 import threading
 import time
@@ -30,7 +31,7 @@ from bus_schemas import (
     types_of,
 )
 from components.runtime.barrier import InputBuffer
-from components.runtime.bus import Bus, BusConfig
+from components.runtime.bus import Bus, BusConfig, TopicQueue
 from components.runtime.contract import Component
 from components.runtime.counters import Counters
 from components.runtime.seeding import component_seed
@@ -38,10 +39,16 @@ from components.runtime.stepping import Stepper
 
 log = logging.getLogger(__name__)
 _POLL_S = 0.05
-_SPIN_S = 0.0005
+# An event-driven component with several inputs waits on none of them in particular: it looks
+# at all of them this often.
+_IDLE_POLL_S = 0.001
 # Before closing, let the transmission queue drain: the last outputs and stats of a stopped
 # component should reach the recorder.
 _LINGER_S = 0.2
+
+
+class _Interrupted(Exception):
+    """Raised by the stop signal handler to end a blocking wait for a message."""
 
 
 @dataclass(frozen=True)
@@ -75,7 +82,10 @@ class LiveRunner:
         self.stepper = Stepper(component)
         self.counters = Counters()
         self.buffer = InputBuffer(self.spec.inputs)
-        self._samples: queue.SimpleQueue[tuple[str, bytes]] = queue.SimpleQueue()
+        self._queues: dict[str, TopicQueue] = {}
+        self._keys = {t: settings.bus.key(t) for t in self.spec.inputs}
+        self._types = {t: types_of(t) for t in self.spec.inputs}
+        self._waiting = False  # blocked in `TopicQueue.take` (see `_take_interruptible`)
         self._stop = threading.Event()
         self._alive: set[str] = set()
         self._alive_changed = threading.Condition()
@@ -83,6 +93,8 @@ class LiveRunner:
 
     def request_stop(self, *_: object) -> None:
         self._stop.set()
+        if self._waiting:  # the handler runs inside the blocking take: end it
+            raise _Interrupted
 
     def run(self) -> int:
         """Run until stopped; returns the process exit code."""
@@ -99,10 +111,12 @@ class LiveRunner:
 
     def _declare(self, bus: Bus) -> None:
         self._pub = {t: bus.publisher(t) for t in self.spec.outputs}
-        for noun in ("step_trace", "fault", "stats"):
+        for noun in ("fault", "stats"):
             self._pub[f"{self.name}/{noun}"] = bus.publisher(f"{self.name}/{noun}")
-        for topic in self.spec.inputs:
-            bus.subscribe(topic, lambda t, p: self._samples.put((t, p)))
+        # Not express: no peer waits for a trace to step (see `_step`).
+        self._pub[self.stepper.trace_topic] = bus.publisher(self.stepper.trace_topic, False)
+        # one FIFO per input, emptied by this thread: no callback thread hands samples over
+        self._queues = {t: bus.topic_queue(t) for t in self.spec.inputs}
         bus.watch_alive(self._on_alive)
         bus.declare_alive(self.name)
 
@@ -132,7 +146,7 @@ class LiveRunner:
                     state, next_tick = self._run_ready_ticks(state, next_tick)
                     if self._done(next_tick - self.spec.period_ns):
                         break
-                if not self._receive():
+                if not self._receive(next_tick):
                     continue
                 if self.spec.period_ns == 0:
                     for item in self.buffer.take_all():
@@ -160,39 +174,65 @@ class LiveRunner:
             next_tick += self.spec.period_ns
         return state, next_tick
 
-    def _next_sample(self) -> tuple[str, bytes] | None:
-        # Spin briefly (yielding the CPU and the GIL) before blocking: an idle virtual CPU
-        # wakes up slowly, and in lockstep the next input is usually due within microseconds.
-        end = time.perf_counter() + _SPIN_S
-        while time.perf_counter() < end:
-            try:
-                return self._samples.get_nowait()
-            except queue.Empty:
-                os.sched_yield()
+    def _receive(self, next_tick: int) -> bool:
+        """Decode every payload waiting, first waiting for one if none is; False if none came."""
+        if self._drain():
+            return True
+        queue = self._awaited(next_tick)
+        if queue is None:
+            # not `self._stop.wait`: the stop handler sets that event, and would deadlock on
+            # its lock if it ran while this thread held it
+            time.sleep(_IDLE_POLL_S)
+            return self._drain() > 0
+        payload = self._take_blocking(queue)
+        if payload is None:
+            return False
+        self._accept(queue.topic, payload)
+        self._drain()
+        return True
+
+    def _drain(self) -> int:
+        """Decode every payload waiting on any input; returns how many there were."""
+        count = 0
+        for topic, queue in self._queues.items():
+            payload = queue.try_take()
+            while payload is not None:
+                self._accept(topic, payload)
+                count += 1
+                payload = queue.try_take()
+        return count
+
+    def _awaited(self, next_tick: int) -> TopicQueue | None:
+        """The input the component cannot go on without: the first one keeping the next tick
+        from running, or an event-driven component's only input. None: no single one."""
+        if self.spec.period_ns > 0:
+            missing = self.buffer.waiting_for(next_tick)
+            return self._queues[missing[0]] if missing else None
+        return next(iter(self._queues.values())) if len(self._queues) == 1 else None
+
+    def _take_blocking(self, queue: TopicQueue) -> bytes | None:
+        """Block for the next payload of an input; None if a stop signal came first."""
         try:
-            return self._samples.get(timeout=_POLL_S)
-        except queue.Empty:
+            return self._take_interruptible(queue)
+        except _Interrupted:
             return None
 
-    def _receive(self) -> bool:
-        """Decode every sample waiting (blocking briefly for the first); False if none came."""
-        item = self._next_sample()
-        if item is None:
-            return False
-        while True:
-            self._accept(*item)
-            try:
-                item = self._samples.get_nowait()
-            except queue.Empty:
-                return True
+    def _take_interruptible(self, queue: TopicQueue) -> bytes | None:
+        # The stop handler raises only while `_waiting` is set, i.e. inside this function, so
+        # `_Interrupted` always reaches `_take_blocking`.
+        self._waiting = True
+        try:
+            return None if self._stop.is_set() else queue.take()
+        finally:
+            self._waiting = False
 
     def _accept(self, topic: str, payload: bytes) -> None:
         self.counters.received(topic)
         try:
-            key = self.settings.bus.key(topic)
+            key = self._keys[topic]
             message = decode(payload, key=key)
-            if not isinstance(message, types_of(topic)):
-                allowed = [t.__name__ for t in types_of(topic)]
+            if not isinstance(message, self._types[topic]):
+                allowed = [t.__name__ for t in self._types[topic]]
                 raise SchemaError(key, tag_of(type(message)), "", f"{topic!r} carries {allowed}")
         except SchemaError as exc:
             self.counters.rejected(topic)
@@ -205,12 +245,13 @@ class LiveRunner:
     def _step(self, state: Any, inbox: list[tuple[str, Message]], now_ns: int) -> Any:
         result = self.stepper.run(state, inbox, now_ns)
         self._last_stamp_ns = now_ns
-        # The trace goes first: a put right after an express put delays the latter's flush
-        # (measured: +300 µs per round trip), and the outputs are what a peer is waiting for.
-        self._pub[self.stepper.trace_topic](encode(result.trace))
+        # The outputs go first (express): they are what a peer waits for. The trace follows,
+        # batched, to the recorder (and launcher) only: sent express too it cost the round trip
+        # a link write and a wake-up of the sending thread, before or after the outputs'.
         for topic, message in result.published:
             self._pub[topic](encode(message))
             self.counters.published(topic)
+        self._pub[self.stepper.trace_topic](encode(result.trace))
         return result.state
 
     def _publish_fault(self, kind: str, topic: str, detail: str) -> None:
