@@ -4,39 +4,57 @@ SAPIEN cameras look along their +x with z up; an optical frame looks along +z wi
 `T_optical_sapien` maps one to the other. SAPIEN's principal point is half a pixel off
 OpenCV's convention (OpenCV puts pixel centres at integers): cx_sapien = cx_opencv + 0.5.
 
-With the minimal shader the pictures are 8-bit (``r8g8b8a8unorm`` for ``Color`` and
-``ColorRaw``, 16-bit integers for ``PositionSegmentation``) instead of 32-bit floats: less
-memory traffic in lavapipe and no float→uint8 conversion (measured in ``bench/sim.py``).
-The minimal shader's G-buffer colour is already the final shaded colour, so the 8-bit
-G-buffer loses nothing beyond the final 8-bit quantisation. Pitfall (SAPIEN 3.0.3):
-``camera.get_picture_names()`` crashes the process; do not call it.
+Shader ``minimal`` is our pack (`sim/shader_pack.py`): SAPIEN's ``minimal`` pack
+without its image-based lighting and composite pass, which only add zero to our opaque scenes
+under SAPIEN's black environment map (same bytes, ~40 % less time a frame, first frame 0.2 s
+instead of 5–8 s); ``sapien_minimal`` keeps SAPIEN's pack, for comparison in ``bench/sim.py``.
+Pictures are 8-bit (``r8g8b8a8unorm``) unless asked otherwise: less memory traffic in
+lavapipe and no float→uint8 conversion. `capture_rgb` also hides, for the one picture,
+the bodies whose bounding box is outside the camera's view: SAPIEN does no frustum culling,
+and Tiago's hidden meshes (base, wheels, antennas) cost vertex work in every frame.
+Pitfall (SAPIEN 3.0.3): ``camera.get_picture_names()`` crashes the process; do not call it.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager, nullcontext
+
+import cv2
 import numpy as np
 import numpy.typing as npt
 import sapien
 
 from components.scenario import CameraSettings
+from sim.errors import SimError
 from sim.poses import to_sapien
+from sim.shader_pack import opaque_minimal_pack
 
 T_OPTICAL_SAPIEN = np.array(
     [[0.0, -1.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
 )
 
 
+SHADERS = ("minimal", "sapien_minimal", "default")  # ours (`sim.shader_pack`), SAPIEN's two
+CULL_MARGIN_PX = 2.0  # frustum culling keeps bodies this close outside the image
+
+
 def set_camera_shader(name: str, eight_bit: bool = True) -> None:
-    """Select the camera shader for cameras created afterwards (``minimal`` or ``default``).
+    """Select the camera shader for cameras created afterwards.
 
     Args:
-        name: Shader pack.
-        eight_bit: With ``minimal``: 8-bit pictures (faster); the ``default`` shader keeps
-            its float pictures.
+        name: ``minimal`` (ours, fast), ``sapien_minimal`` or ``default`` (SAPIEN's packs).
+        eight_bit: With the minimal packs: 8-bit pictures (faster); the ``default`` shader
+            keeps its float pictures.
     """
-    sapien.render.set_camera_shader_dir(name)
+    if name not in SHADERS:
+        raise SimError(f"unknown camera shader {name!r}; expected one of {sorted(SHADERS)}")
+    pack = {"minimal": lambda: str(opaque_minimal_pack()), "sapien_minimal": lambda: "minimal"}
+    sapien.render.set_camera_shader_dir(pack.get(name, lambda: name)())
+    color = "r8g8b8a8unorm" if eight_bit else "r32g32b32a32sfloat"
     if name == "minimal":
-        color = "r8g8b8a8unorm" if eight_bit else "r32g32b32a32sfloat"
+        sapien.render.set_picture_format("Color", color)
+    elif name == "sapien_minimal":
         sapien.render.set_picture_format("Color", color)
         sapien.render.set_picture_format("ColorRaw", color)
         position = "r16g16b16a16sint" if eight_bit else "r32g32b32a32sint"
@@ -104,13 +122,91 @@ def add_free_camera(
     return camera
 
 
-def capture_rgb(
+def _box_corners(boxes: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """(n, 2, 3) axis-aligned boxes (min, max) → (n, 8, 3) corners."""
+    pick = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+    return np.stack([boxes[:, pick[:, a], a] for a in range(3)], axis=-1)
+
+
+def outside_view(
+    camera: sapien.render.RenderCameraComponent, boxes: npt.NDArray[np.float64]
+) -> npt.NDArray[np.bool_]:
+    """Which world boxes lie wholly outside the camera's view (frustum, with a margin).
+
+    A box is outside when its 8 corners are all on the outer side of one of the frustum's
+    6 planes: conservative, a box crossing a frustum edge is kept.
+
+    Args:
+        camera: The camera.
+        boxes: (n, 2, 3) world axis-aligned boxes (min, max corners), metres.
+
+    Returns:
+        (n,) True for the boxes the camera cannot see.
+    """
+    extrinsic = np.asarray(camera.get_extrinsic_matrix(), dtype=np.float64)  # world → OpenCV
+    p = _box_corners(boxes) @ extrinsic[:, :3].T + extrinsic[:, 3]
+    x, y, z = p[..., 0], p[..., 1], p[..., 2]
+    K = np.asarray(camera.get_intrinsic_matrix(), dtype=np.float64)
+    fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
+    m = CULL_MARGIN_PX
+    w, h = camera.get_width(), camera.get_height()
+    # Each plane as "value >= 0 inside"; the 4 side planes pass through the camera centre.
+    planes = (
+        fx * x + (cx + m) * z,
+        (w + m - cx) * z - fx * x,
+        fy * y + (cy + m) * z,
+        (h + m - cy) * z - fy * y,
+        z - camera.get_near(),
+        camera.get_far() - z,
+    )
+    return np.any([np.all(v < 0.0, axis=1) for v in planes], axis=0)
+
+
+@contextmanager
+def culled_to_view(
     scene: sapien.Scene, camera: sapien.render.RenderCameraComponent
-) -> npt.NDArray[np.uint8]:
-    """Render one RGB frame, (height, width, 3) uint8 (call after the physics step)."""
-    scene.update_render()
-    camera.take_picture()
-    rgba = camera.get_picture("Color")  # (h, w, 4): uint8, or float32 in [0, 1]
+) -> Iterator[None]:
+    """Hide the render bodies outside the camera's view, restore them on exit.
+
+    The picture is the same: hidden bodies would cover no pixel. Not with a shadow-casting
+    light (a body out of view may shadow one in view): then nothing is hidden.
+    """
+    system = scene.render_system
+    if any(light.shadow for light in system.lights):
+        yield
+        return
+    bodies = [b for b in system.render_bodies if b.render_shapes and b.visibility > 0.0]
+    boxes = np.array([b.get_global_aabb_fast() for b in bodies], dtype=np.float64)
+    out = outside_view(camera, boxes.reshape(-1, 2, 3))
+    hidden = [b for b, o in zip(bodies, out, strict=True) if o]
+    visibility = [b.visibility for b in hidden]
+    for body in hidden:
+        body.visibility = 0.0
+    try:
+        yield
+    finally:
+        for body, v in zip(hidden, visibility, strict=True):
+            body.visibility = v
+
+
+def rgba_to_rgb(rgba: npt.NDArray[np.uint8] | npt.NDArray[np.float32]) -> npt.NDArray[np.uint8]:
+    """A ``Color`` picture, (h, w, 4) uint8 or float32 in [0, 1], as (h, w, 3) uint8 RGB."""
     if rgba.dtype == np.uint8:
-        return np.ascontiguousarray(rgba[:, :, :3])
+        return np.asarray(cv2.cvtColor(rgba, cv2.COLOR_RGBA2RGB), dtype=np.uint8)
     return np.ascontiguousarray((np.clip(rgba[:, :, :3], 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8))
+
+
+def capture_rgb(
+    scene: sapien.Scene, camera: sapien.render.RenderCameraComponent, cull: bool = True
+) -> npt.NDArray[np.uint8]:
+    """Render one RGB frame, (height, width, 3) uint8 (call after the physics step).
+
+    Args:
+        scene: The scene.
+        camera: The camera.
+        cull: Hide the bodies out of view for the picture (same picture, faster).
+    """
+    scene.update_render()
+    with culled_to_view(scene, camera) if cull else nullcontext():
+        camera.take_picture()
+    return rgba_to_rgb(camera.get_picture("Color"))
