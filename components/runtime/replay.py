@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Final
+from typing import Any, Final, cast
 
 import msgspec
 
@@ -32,7 +32,7 @@ from bus_schemas import (
     tag_of,
 )
 from bus_schemas.codec import ENCODER
-from components.recorder.reader import McapLog, RecordedMessage, RecordingError
+from components.recorder.reader import McapLog, RecordingError
 from components.runtime.contract import Component, ComponentError
 from components.runtime.loader import build_component
 from components.runtime.replay_compare import Comparison
@@ -42,11 +42,18 @@ from components.runtime.replay_config import (
     apply_overrides,
     parse_run_record,
 )
+from components.runtime.replay_read import Record
 from components.runtime.replay_report import ReplayReport
-from components.runtime.replay_stream import NewOutput, ReplayStream, StepExecutor, Topics
+from components.runtime.replay_stream import (
+    NewOutput,
+    ReadyStep,
+    ReplayStream,
+    StepExecutor,
+    Topics,
+)
 from components.runtime.replay_writer import ReplayWriter
 from components.runtime.seeding import component_seed
-from components.runtime.stepping import Stepper
+from components.runtime.stepping import Stepper, StepResult
 
 
 @dataclass(frozen=True)
@@ -75,6 +82,11 @@ class ReplayOptions:
 # it refuses goes through `decode` again, which raises the SchemaError naming the field.
 _DECODER: Final[msgspec.msgpack.Decoder[Message]] = msgspec.msgpack.Decoder(Message)
 _DECODE_ERRORS: Final = (msgspec.ValidationError, msgspec.DecodeError, UnicodeDecodeError)
+# NewOutput(...) runs the NamedTuple's Python-level __new__; tuple's own is 2-3 times faster
+_TUPLE: Final[type[tuple[Any, ...]]] = tuple
+_new_output: Final = cast(
+    "Callable[[type[NewOutput], tuple[str, str, bytes, int, int]], NewOutput]", _TUPLE.__new__
+)
 
 
 class InProcessExecutor:
@@ -85,29 +97,34 @@ class InProcessExecutor:
         self.state = component.initial_state(seed)
         self._tags: dict[type[Any], str] = {StepTrace: tag_of(StepTrace)}
 
-    def run_step(
-        self, index: int, trace: StepTrace, inbox: Sequence[RecordedMessage]
-    ) -> list[NewOutput]:
-        """Decode the recorded inbox, run one step, encode what it produced."""
-        del index
-        try:
-            items = [(m.topic, _DECODER.decode(m.payload)) for m in inbox]
-        except _DECODE_ERRORS:
-            items = [(m.topic, _decode_input(m)) for m in inbox]
-        result = self.stepper.run(self.state, items, trace.now_ns)
-        self.state = result.state
-        tags, encode_ = self._tags, ENCODER.encode
+    def run_steps(self, steps: Sequence[ReadyStep]) -> Iterator[list[NewOutput]]:
+        """Run each step in turn: decode its recorded inbox, step, encode what it produced
+        (at once: a later step must not see, or change, what an earlier one published)."""
+        for step in steps:
+            result = self.stepper.run(self.state, _decoded(step.inbox), step.trace.now_ns)
+            self.state = result.state
+            yield self._encode(result)
+
+    def _encode(self, result: StepResult) -> list[NewOutput]:
+        tags, encode_, new = self._tags, ENCODER.encode, _new_output
         outputs: list[NewOutput] = []
         for topic, msg in (*result.published, (self.stepper.trace_topic, result.trace)):
             tag = tags.get(type(msg)) or tags.setdefault(type(msg), tag_of(type(msg)))
             header = msg.header
-            outputs.append(NewOutput(topic, tag, encode_(msg), header.stamp_ns, header.seq))
+            outputs.append(new(NewOutput, (topic, tag, encode_(msg), header.stamp_ns, header.seq)))
         return outputs
 
 
-def _decode_input(m: RecordedMessage) -> Message:
+def _decoded(inbox: Sequence[Record]) -> list[tuple[str, Message]]:
     try:
-        return decode(m.payload, key=m.topic)
+        return [(r[0], _DECODER.decode(r[5])) for r in inbox]
+    except _DECODE_ERRORS:
+        return [(r[0], _decode_input(r)) for r in inbox]
+
+
+def _decode_input(r: Record) -> Message:
+    try:
+        return decode(r[5], key=r[0])
     except SchemaError as exc:
         raise ReplayError(f"cannot decode an input of the recording: {exc}") from None
 

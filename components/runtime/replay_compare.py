@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import Any, Final, NamedTuple
 
 from components.runtime.replay_diff import FieldDiff, first_difference
 
@@ -49,10 +49,16 @@ class Divergence(NamedTuple):
     new: Any
 
 
-class _Pending(NamedTuple):
-    payload: bytes
-    stamp_ns: int
-    order: tuple[int, int]
+# (payload, stamp_ns, (step, position)) of a message waiting for its counterpart: a plain
+# tuple, built for every output of every step (a NamedTuple's Python __new__ costs 2-3 times it)
+_Pending = tuple[bytes, int, tuple[int, int]]
+
+
+_UNLISTED: Final = (1 << 62, 0)  # the order of a recorded output no replayed trace lists
+
+
+def _by_order(item: tuple[tuple[str, int], _Pending]) -> tuple[int, int]:
+    return item[1][2]
 
 
 @dataclass
@@ -87,9 +93,8 @@ class Comparison:
         self._unseen.discard(key)
         new = self._new.pop(key, None)
         if new is None:
-            order = self._expected.get(key, (1 << 62, 0))
-            self._recorded[key] = _Pending(payload, stamp_ns, order)
-        elif new.payload == payload:  # the common case: nothing to decode
+            self._recorded[key] = (payload, stamp_ns, self._expected.get(key, _UNLISTED))
+        elif new[0] == payload:  # the common case: nothing to decode
             self.identical[topic] += 1
         else:
             self._compare(topic, seq, payload, new)
@@ -112,20 +117,19 @@ class Comparison:
         for position, (topic, _, payload, stamp_ns, seq) in enumerate(outputs, first):
             recorded = recorded_of((topic, seq), None)
             if recorded is None:
-                self._new[(topic, seq)] = _Pending(payload, stamp_ns, (step, position))
-            elif recorded.payload == payload:  # the common case: nothing to decode
+                self._new[(topic, seq)] = (payload, stamp_ns, (step, position))
+            elif recorded[0] == payload:  # the common case: nothing to decode
                 identical[topic] += 1
             else:
-                self._compare(
-                    topic, seq, recorded.payload, _Pending(payload, stamp_ns, (step, position))
-                )
+                self._compare(topic, seq, recorded[0], (payload, stamp_ns, (step, position)))
 
     def _compare(self, topic: str, seq: int, recorded: bytes, new: _Pending) -> None:
-        diff = first_difference(recorded, new.payload, self.atol)
+        payload, stamp_ns, order = new
+        diff = first_difference(recorded, payload, self.atol)
         if diff is None:
             self.identical[topic] += 1
         else:
-            self._diverged(topic, seq, new.stamp_ns, new.order, diff)
+            self._diverged(topic, seq, stamp_ns, order, diff)
 
     def _diverged(
         self, topic: str, seq: int, stamp_ns: int, order: tuple[int, int], diff: FieldDiff
@@ -143,16 +147,16 @@ class Comparison:
         recorded output of a replayed step that the replay did not produce is a divergence;
         recorded outputs of steps that were not replayed are not checked.
         """
-        for (topic, seq), new in sorted(self._new.items(), key=lambda kv: kv[1].order):
+        for (topic, seq), (_, stamp_ns, order) in sorted(self._new.items(), key=_by_order):
             if (topic, seq) in self._expected:
                 self.unverified[topic] += 1
             else:
                 diff = FieldDiff("(message)", "(absent)", "(present)")
-                self._diverged(topic, seq, new.stamp_ns, new.order, diff)
-        for (topic, seq), rec in sorted(self._recorded.items(), key=lambda kv: kv[1].order):
-            if rec.order[0] < replayed_steps:
+                self._diverged(topic, seq, stamp_ns, order, diff)
+        for (topic, seq), (_, stamp_ns, order) in sorted(self._recorded.items(), key=_by_order):
+            if order[0] < replayed_steps:
                 diff = FieldDiff("(message)", "(present)", "(absent)")
-                self._diverged(topic, seq, rec.stamp_ns, rec.order, diff)
+                self._diverged(topic, seq, stamp_ns, order, diff)
             else:
                 self.unverified[topic] += 1
         self._new.clear()

@@ -15,18 +15,19 @@ import secrets
 import tempfile
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 import msgspec
 
 from bus_schemas import Header, StepTrace, decode
-from components.recorder.reader import McapLog, RecordedMessage
+from components.recorder.reader import McapLog
 from components.runtime.bus import Bus, BusConfig
 from components.runtime.contract import Component
 from components.runtime.replay_config import ProcessRecord, ReplayError, parse_run_record
-from components.runtime.replay_stream import NewOutput
+from components.runtime.replay_read import Record
+from components.runtime.replay_stream import NewOutput, ReadyStep
 
 PLAYER = "replay_player"
 _POLL_S = 0.05
@@ -111,17 +112,20 @@ class LiveExecutor:
     def _tail(self) -> str:
         return f"--- {self.name} log ---\n{self._procs.log_tail(self.name, 25)}"
 
-    def run_step(
-        self, index: int, trace: StepTrace, inbox: Sequence[RecordedMessage]
-    ) -> list[NewOutput]:
+    def run_steps(self, steps: Sequence[ReadyStep]) -> Iterator[list[NewOutput]]:
+        """Each step in turn (`run_step`)."""
+        for step in steps:
+            yield self.run_step(step.number, step.trace, step.inbox)
+
+    def run_step(self, index: int, trace: StepTrace, inbox: Sequence[Record]) -> list[NewOutput]:
         """Publish step `index`'s recorded inputs; wait for the live step trace and outputs.
 
         Barrier inputs go last: they are what lets the tick run, so the async and latched
         inputs of the step are already there (on one priority; a bulk-priority input may
         still be overtaken, which the comparison would then show).
         """
-        for m in sorted(inbox, key=lambda m: m.topic in self._barrier):
-            self._publish[m.topic](m.payload)
+        for topic, *_, payload in sorted(inbox, key=lambda r: r[0] in self._barrier):
+            self._publish[topic](payload)
         trace_topic = f"{self.name}/step_trace"
         new_trace = self._wait_for(trace_topic, index, trace)
         assert isinstance(new_trace, StepTrace)

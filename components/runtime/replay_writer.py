@@ -6,7 +6,7 @@ the recording's metadata records), plus a ``replay`` metadata record saying what
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import IO
 
@@ -14,6 +14,8 @@ from mcap.writer import CompressionType, Writer
 
 from bus_schemas import json_schema
 from components.recorder.mcap_writer import PROFILE
+from components.recorder.reader import RecordedMessage
+from components.runtime.replay_compare import NewOutput
 
 
 def _schema_data(tag: str) -> bytes:
@@ -74,6 +76,18 @@ class ReplayWriter:
             channel, log_time_ns, payload, publish_time_ns, sequence & 0xFFFFFFFF
         )
         self.written += 1
+
+    def copy(self, m: RecordedMessage) -> None:
+        """Write a recorded message as it is."""
+        tag = m.schema if m.schema != "unknown" else ""
+        self.write(m.topic, tag, m.payload, log_time_ns=m.log_time_ns,
+                   publish_time_ns=m.publish_time_ns, sequence=m.sequence)  # fmt: skip
+
+    def write_outputs(self, log_time_ns: int, outputs: Sequence[NewOutput]) -> None:
+        """Write a replayed step's outputs, at the log time of its recorded trace."""
+        for out in outputs:
+            self.write(out.topic, out.tag, out.payload, log_time_ns=log_time_ns,
+                       publish_time_ns=out.stamp_ns, sequence=out.seq)  # fmt: skip
 
     def close(self, replay_metadata: Mapping[str, str] | None = None) -> None:
         """Add the ``replay`` metadata record, write the summary and close the file."""

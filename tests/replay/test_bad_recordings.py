@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from components.recorder.reader import McapLog
+from components.recorder.reader import McapLog, RecordedMessage
 from components.runtime.replay import ReplayOptions, replay_recording
 from components.runtime.replay_config import ReplayError
 from orchestrator.__main__ import main
@@ -105,6 +105,26 @@ def test_a_lost_step_trace_is_named(tmp_path: Path) -> None:
     path = rewrite(DEMO, tmp_path / "gap.mcap", drop)
     with pytest.raises(ReplayError, match="seq 51 where 50 was due"):
         replay_recording(path, "controller")
+
+
+def test_errors_come_in_recording_order(tmp_path: Path) -> None:
+    """Steps run once their chunk is taken in; a step's bad input still fails the replay
+    before a later message of the same chunk (here a lost step trace) does."""
+
+    def garble(m: RecordedMessage) -> RecordedMessage | None:
+        if (m.topic, m.sequence) == ("controller/step_trace", 41):
+            return None
+        if (m.topic, m.sequence) == ("sim/joint_state", 40):
+            return RecordedMessage(m.topic, m.schema, m.log_time_ns, m.publish_time_ns,
+                                   m.sequence, b"\xc1")  # fmt: skip
+        return m
+
+    path = rewrite(DEMO, tmp_path / "both.mcap", garble)
+    with pytest.raises(ReplayError, match="cannot decode an input of the recording"):
+        replay_recording(path, "controller")
+    later = rewrite(DEMO, tmp_path / "later.mcap", lambda m: garble(m) if m.sequence > 40 else m)
+    with pytest.raises(ReplayError, match="seq 42 where 41 was due"):
+        replay_recording(later, "controller")
 
 
 def test_a_lost_input_stops_the_replay_there(tmp_path: Path) -> None:

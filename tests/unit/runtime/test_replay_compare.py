@@ -6,7 +6,7 @@ from __future__ import annotations
 from bus_schemas import Header, JointCommand, encode
 from components.recorder.reader import RecordedMessage
 from components.runtime.replay_compare import Comparison, NewOutput
-from components.runtime.replay_stream import _read_ahead  # pyright: ignore[reportPrivateUsage]
+from components.runtime.replay_read import _runs_of  # pyright: ignore[reportPrivateUsage]
 
 TOPIC = "controller/command"
 
@@ -78,9 +78,9 @@ def message(seq: int, size: int) -> RecordedMessage:
 
 def test_read_ahead_keeps_order_and_bounds_runs_by_count_and_bytes() -> None:
     small = [message(i, 10) for i in range(600)]
-    runs = list(_read_ahead(iter(small), most=256))
+    runs = list(_runs_of(iter(small), most=256))
     assert [len(r) for r in runs] == [256, 256, 88]
-    assert [m.sequence for r in runs for m in r] == list(range(600))
+    assert [RecordedMessage(*m) for r in runs for m in r] == small
     big = [message(i, 400_000) for i in range(5)]
-    assert [len(r) for r in _read_ahead(iter(big), most_bytes=1 << 20)] == [3, 2]
-    assert list(_read_ahead(iter([]))) == []
+    assert [len(r) for r in _runs_of(iter(big), most_bytes=1 << 20)] == [3, 2]
+    assert list(_runs_of(iter([]))) == []
