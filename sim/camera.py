@@ -6,8 +6,8 @@ OpenCV's convention (OpenCV puts pixel centres at integers): cx_sapien = cx_open
 
 Shader ``minimal`` is our pack (`sim/shader_pack.py`): SAPIEN's ``minimal`` pack
 without its image-based lighting and composite pass, which only add zero to our opaque scenes
-under SAPIEN's black environment map (same bytes, ~40 % less time a frame, first frame 0.2 s
-instead of 5–8 s); ``sapien_minimal`` keeps SAPIEN's pack, for comparison in ``bench/sim.py``.
+under SAPIEN's black environment map (same bytes, ~40 % less time a frame, first frame ~0.15 s
+instead of 4–7 s); ``sapien_minimal`` keeps SAPIEN's pack, for comparison in ``bench/sim.py``.
 Pictures are 8-bit (``r8g8b8a8unorm``) unless asked otherwise: less memory traffic in
 lavapipe and no float→uint8 conversion. `capture_rgb` also hides, for the one picture,
 the bodies whose bounding box is outside the camera's view: SAPIEN does no frustum culling,

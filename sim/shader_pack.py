@@ -4,10 +4,10 @@ SAPIEN's ``minimal`` pack shades with lights plus image-based lighting (IBL) fro
 scene's environment map, then a composite pass puts the picture over that map. SAPIEN's
 default environment map is black, so for our opaque scenes both only add zero, yet on lavapipe
 they took ~40 % of a 640x480 frame, and setting the IBL up (a BRDF look-up table, a filtered
-cube map) made the first frame take 5–8 s. The pack built here is SAPIEN's, with its G-buffer
-fragment shader edited to write the lit colour straight to ``Color``: no IBL samplers, no IBL
-terms, no PositionSegmentation output, and no composite pass. The pictures are the same bytes
-(`tests/sim/test_camera_render.py`).
+cube map) made the first frame take 4–7 s (0.12–0.15 s without). The pack built here is
+SAPIEN's, with its G-buffer fragment shader edited to write the lit colour straight to
+``Color``: no IBL samplers, no IBL terms, no PositionSegmentation output, and no composite
+pass. The pictures are the same bytes (`tests/sim/test_camera_render.py`).
 
 It is built from the files of the installed ``sapien`` package, not kept in this repository;
 each edit must apply exactly once, so a SAPIEN whose shader differs fails here, loudly.
