@@ -49,13 +49,14 @@ def set_camera_shader(name: str, eight_bit: bool = True) -> None:
     """
     if name not in SHADERS:
         raise SimError(f"unknown camera shader {name!r}; expected one of {sorted(SHADERS)}")
-    pack = {"minimal": lambda: str(opaque_minimal_pack()), "sapien_minimal": lambda: "minimal"}
-    sapien.render.set_camera_shader_dir(pack.get(name, lambda: name)())
+    if name == "default":
+        sapien.render.set_camera_shader_dir("default")
+        return
+    ours = name == "minimal"
+    sapien.render.set_camera_shader_dir(str(opaque_minimal_pack()) if ours else "minimal")
     color = "r8g8b8a8unorm" if eight_bit else "r32g32b32a32sfloat"
-    if name == "minimal":
-        sapien.render.set_picture_format("Color", color)
-    elif name == "sapien_minimal":
-        sapien.render.set_picture_format("Color", color)
+    sapien.render.set_picture_format("Color", color)
+    if not ours:  # SAPIEN's pack also renders these (ours does not)
         sapien.render.set_picture_format("ColorRaw", color)
         position = "r16g16b16a16sint" if eight_bit else "r32g32b32a32sint"
         sapien.render.set_picture_format("PositionSegmentation", position)
