@@ -94,10 +94,11 @@ def _seen(
     data = c.robot.model.createData()
     pin.framesForwardKinematics(c.robot.model, data, q)
     T_cam_world = np.linalg.inv(data.oMf[c.robot.frame_id(c.scenario.camera.frame)].homogeneous)
-    pose = Pose.from_matrix(T_cam_world @ T_world_box)
-    return ObjectPoses(
-        Header(stamp, 0, "vision"), "head", "optical", (ObjectPose("box", pose, 0.1, 1),)
-    )
+    seen = [("box", T_world_box)]  # and the grippers by their tags, where the kinematics say
+    seen += [(t.link, data.oMf[c.robot.frame_id(t.link)].homogeneous)
+             for t in c.scenario.robot.tagged_links]  # fmt: skip
+    objects = tuple(ObjectPose(n, Pose.from_matrix(T_cam_world @ T), 0.1, 1) for n, T in seen)
+    return ObjectPoses(Header(stamp, 0, "vision"), "head", "optical", objects)
 
 
 class _Timed:

@@ -41,7 +41,13 @@ from sim.camera import set_camera_shader
 from sim.errors import SimError
 from sim.ground_truth import ToolContact, strongest_contacts, tool_contacts
 from sim.head_camera import HeadCameraWorld
-from sim.humanoid import StandingScene, build_standing_scene, standing_root_pose, tilt_angle
+from sim.humanoid import (
+    LinkTags,
+    StandingScene,
+    build_standing_scene,
+    standing_root_pose,
+    tilt_angle,
+)
 from sim.poses import from_sapien, planar_matrix, to_sapien
 from sim.scene import add_tag_visuals
 
@@ -171,15 +177,18 @@ class BoxFlipWorld(HeadCameraWorld):
         self.camera_settings = camera
         if render:
             set_camera_shader(shader)
+        self._assets = new_asset_folder()
         self._standing: StandingScene = build_standing_scene(
-            dt_s=self.dt_s, robot_model=self.robot_model, camera=camera if render else None
+            dt_s=self.dt_s,
+            robot_model=self.robot_model,
+            camera=camera if render else None,
+            tags=LinkTags(scenario.robot.tagged_links, self._assets),
         )
         self.scene, self.robot, self.camera = (
             self._standing.scene,
             self._standing.robot,
             self._standing.camera,
         )
-        self._assets = new_asset_folder()
         surface = self.task.surface
         self.T_world_surface_true = surface_pose_with_offset(
             surface.pose.matrix(), self.box_faults.surface_offset

@@ -32,12 +32,13 @@ from components.robot_model import (
     talos_spec,
 )
 from components.scenario import CameraSettings
+from components.scenario.objects import TaggedLink
 from sim import groups
 from sim.camera import mount_head_camera
 from sim.drive_targets import DrivenArticulation, JointDrives
 from sim.errors import SimError
 from sim.poses import from_sapien, to_sapien
-from sim.scene import create_scene
+from sim.scene import add_link_tags, create_scene
 
 SOLE_FRAMES: Final = ("left_sole_link", "right_sole_link")
 STANDING_POSTURE: Final = "half_sitting"
@@ -104,7 +105,7 @@ def set_floor_friction(scene: sapien.Scene, friction: float) -> None:
 
 
 def _load_articulation(
-    scene: sapien.Scene, urdf_text: str, friction: float
+    scene: sapien.Scene, urdf_text: str, friction: float, tags: LinkTags
 ) -> sapien.physx.PhysxArticulation:
     loader = scene.create_urdf_loader()
     loader.set_material(friction, friction, 0.0)
@@ -115,9 +116,24 @@ def _load_articulation(
         builder = loader.load_file_as_articulation_builder(str(urdf))
     for lb in builder.link_builders:
         lb.collision_groups = list(groups.HUMANOID_GROUPS)
+    if tags.links:
+        add_link_tags(builder, tags.links, tags.assets)
     articulation = builder.build(fix_root_link=False)
     articulation.set_sleep_threshold(0.0)
     return articulation
+
+
+@dataclass(frozen=True)
+class LinkTags:
+    """AprilTags on links of the robot (visuals only: they weigh nothing, collide with nothing).
+
+    Attributes:
+        links: The scenario's tagged links.
+        assets: Folder for the tag meshes (kept while the scene lives).
+    """
+
+    links: tuple[TaggedLink, ...] = ()
+    assets: Path = Path()
 
 
 class Humanoid(DrivenArticulation):
@@ -128,8 +144,10 @@ class Humanoid(DrivenArticulation):
         scene: sapien.Scene,
         robot_model: RobotModel,
         drives: HumanoidDrives = HumanoidDrives(),
+        tags: LinkTags = LinkTags(),
     ) -> None:
-        """Load the robot of `robot_model` (a free-flyer spec) into `scene`, gravity on.
+        """Load the robot of `robot_model` (a free-flyer spec) into `scene`, gravity on, with
+        the `tags` on its links.
 
         Raises:
             SimError: If the spec is not free-flying or SAPIEN's joints differ from the spec.
@@ -137,7 +155,7 @@ class Humanoid(DrivenArticulation):
         if robot_model.spec.base != "free_flyer":
             raise SimError(f"{robot_model.spec.name} is not a free-floating robot")
         self.robot_model = robot_model
-        self.articulation = _load_articulation(scene, robot_model.urdf_text, drives.friction)
+        self.articulation = _load_articulation(scene, robot_model.urdf_text, drives.friction, tags)
         self.drives = JointDrives(self.articulation, robot_model)
         self.joint_names = self.drives.names
         self.velocity_limit = self.drives.velocity_limit
@@ -202,6 +220,7 @@ def build_standing_scene(
     base: tuple[float, float, float] = (0.0, 0.0, 0.0),
     drives: HumanoidDrives = HumanoidDrives(),
     camera: CameraSettings | None = None,
+    tags: LinkTags = LinkTags(),
 ) -> StandingScene:
     """The floor and the humanoid standing on it at an SRDF posture, at rest.
 
@@ -213,6 +232,7 @@ def build_standing_scene(
         drives: Drive gains and friction.
         camera: Head camera to mount on its frame's link (None: physics only; the caller
             selects the shader with `sim.camera.set_camera_shader` first).
+        tags: AprilTags on the robot's links.
     """
     sapien.physx.set_scene_config(enable_enhanced_determinism=True)
     robot_model = robot_model or build_robot_model(talos_spec())
@@ -222,7 +242,7 @@ def build_standing_scene(
         raise SimError(str(exc)) from exc
     scene = create_scene(dt_s)
     set_floor_friction(scene, drives.friction)
-    robot = Humanoid(scene, robot_model, drives)
+    robot = Humanoid(scene, robot_model, drives, tags)
     robot.reset(q_joints, standing_root_pose(robot_model, q_joints, *base))
     head = None
     if camera is not None:

@@ -18,11 +18,12 @@ import sapien
 
 from components.robot_model import RobotModel
 from components.scenario import Tool
+from components.scenario.objects import TaggedLink
 from sim import groups
 from sim.drive_targets import DrivenArticulation, JointDrives
 from sim.errors import SimError
 from sim.poses import planar_sapien, to_sapien
-from sim.tags import write_tag_mesh
+from sim.scene import add_link_tags, add_tag_visuals
 
 ARM_DRIVE = (2.0e4, 4.0e2)  # stiffness N m/rad, damping N m s/rad
 TORSO_DRIVE = (2.0e5, 1.0e4)  # stiffness N/m, damping N s/m
@@ -65,9 +66,7 @@ def _add_tool_link(
         to_sapien(T_bit), bit.diameter_m / 2, bit.length_m / 2, density=density
     )
     lb.add_cylinder_visual(to_sapien(T_bit), bit.diameter_m / 2, bit.length_m / 2, (0.8, 0.8, 0.85))
-    for tag in tool.tags:
-        obj = write_tag_mesh(tag.id, tag.size_m, assets)
-        lb.add_visual_from_file(str(obj), to_sapien(tag.pose.matrix()))
+    add_tag_visuals(lb, tool.tags, assets)
 
 
 def _z_to_x(offset_z_m: float) -> npt.NDArray[np.float64]:
@@ -89,6 +88,7 @@ class SimRobot(DrivenArticulation):
         T_holder_tool: npt.ArrayLike,
         assets: Path,
         gains: DriveGains = DriveGains(),
+        tagged_links: tuple[TaggedLink, ...] = (),
     ) -> None:
         """Load the robot into `scene` with the tool at its TRUE pose in the holder frame.
 
@@ -99,6 +99,7 @@ class SimRobot(DrivenArticulation):
             T_holder_tool: True pose of the tool in the holder frame (nominal ⊕ fault), 4x4.
             assets: Folder for generated files (URDF copy, tag meshes).
             gains: Drive gains.
+            tagged_links: AprilTags on links of the robot.
         """
         urdf = assets / "robot.urdf"
         urdf.write_text(robot_model.urdf_text)
@@ -107,6 +108,7 @@ class SimRobot(DrivenArticulation):
         for lb in builder.link_builders:
             lb.collision_groups = list(groups.ROBOT_GROUPS)
         _add_tool_link(builder, tool, np.asarray(T_holder_tool, dtype=np.float64), assets)
+        add_link_tags(builder, tagged_links, assets)
         self.articulation = builder.build(fix_root_link=True)
         self.drives = JointDrives(self.articulation, robot_model)
         self.joint_names = self.drives.names

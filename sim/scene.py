@@ -8,7 +8,9 @@ from pathlib import Path
 import sapien
 
 from components.scenario import Obstacle, Part, Tag
+from components.scenario.objects import TaggedLink
 from sim import groups
+from sim.errors import SimError
 from sim.meshes import prism
 from sim.plate import decompose_plate
 from sim.poses import to_sapien
@@ -98,6 +100,21 @@ def add_tag_visuals(builder: sapien.ActorBuilder, tags: Sequence[Tag], assets: P
     for tag in tags:
         obj = write_tag_mesh(tag.id, tag.size_m, assets)
         builder.add_visual_from_file(str(obj), to_sapien(tag.pose.matrix()))
+
+
+def add_link_tags(
+    builder: sapien.ArticulationBuilder, tagged_links: Sequence[TaggedLink], assets: Path
+) -> None:
+    """Add the tags of the robot's tagged links to their link builders (they move with them).
+
+    Raises:
+        SimError: If a tagged link is not a link of the articulation.
+    """
+    links = {lb.name: lb for lb in builder.link_builders}
+    for tagged in tagged_links:
+        if tagged.link not in links:
+            raise SimError(f"tagged link {tagged.link!r} is not a link of the robot")
+        add_tag_visuals(links[tagged.link], tagged.tags, assets)
 
 
 def _add_tags(scene: sapien.Scene, part: Part, entity: sapien.Entity, assets: Path) -> None:

@@ -78,7 +78,12 @@ class World(HeadCameraWorld):
         self.part = build_part(self.scene, scenario.part, self._assets)
         self.obstacles = build_obstacles(self.scene, scenario.obstacles)
         self.robot = SimRobot(
-            self.scene, self.robot_model, scenario.tool, self.T_holder_tool_true, self._assets
+            self.scene,
+            self.robot_model,
+            scenario.tool,
+            self.T_holder_tool_true,
+            self._assets,
+            tagged_links=scenario.robot.tagged_links,
         )
         self.camera = None
         if render:

@@ -6,8 +6,9 @@ which target that is, and how its value is read off an image (`measurement.py`):
 
 * deburring (Tiago): the drill tip in a hole of the part; both tool and part carry tags.
 * box flip (Talos): the grasp frame ``gripper_<side>_grasp`` in a handle of the box (the box
-  seen, the gripper through the camera's kinematic chain); the held box in the table (both
-  seen). The held box is a frame of the controller's robot model per (gripper, handle):
+  seen, and the gripper seen by the tags on its base link when the scenario has them, else
+  through the camera's kinematic chain); the held box in the table (both seen). The held box
+  is a frame of the controller's robot model per (gripper, handle):
   ``held_<box>_<handle>_by_<side>``, at the planned grasp (grasp frame on the handle frame).
 """
 
@@ -151,10 +152,23 @@ class BoxFlipTargets:
         if not isinstance(task, BoxFlipTask):
             raise InvalidControllerConfig(f"not a box-flip scenario: {task.kind}")
         self.box, self.surface = task.box, task.surface
-        self.image_sets = ((self.box.name,), (self.box.name, self.surface.name))
+        tagged = {t.link for t in scenario.robot.tagged_links}
+        # the grippers seen by their own tags: (base link, grasp frame on it), per side
+        self._seen_grippers = {
+            gripper_side(g.name): (g.parent_frame, g.matrix())
+            for g in talos_grasp_frames()
+            if g.parent_frame in tagged
+        }
+        links = [link for link, _ in self._seen_grippers.values()]
+        self.image_sets = (
+            (self.box.name,),
+            (self.box.name, self.surface.name),
+            *((link, self.box.name) for link in links),
+        )
         self.seen_phrases = (
             f"{self.box.name} in one image",
             f"{self.box.name} and {self.surface.name} together in one image",
+            *(f"{link} and {self.box.name} together in one image" for link in links),
         )
         self._T_box_handle = {h.name: h.pose.matrix() for h in self.box.handles}
         self.T_world_box_start = self.box.pose.matrix()
@@ -198,14 +212,28 @@ class BoxFlipTargets:
         if role == GRIPPER_IN_HANDLE:
             T_world_box = self.T_world_box_start if T_world_object is None else T_world_object
             T_world_handle = T_world_box @ T_box_handle
+            frames = PartFrames(
+                gripper_frame=grasp_frame_name(side), T_world_handle=_rows(T_world_handle)
+            )
+            key = (side, handle, _rows(T_world_handle))
+            seen = self._seen_grippers.get(side)
+            if seen is None:  # no tags on this gripper: through the kinematics from the camera
+                return EdgeTarget(
+                    frames=frames,
+                    measurement=RelativePoseMeasurement(self.box.name, T_box_handle),
+                    image_set=0,
+                    robot_frame=grasp_frame_name(side),
+                    key=key,
+                )
+            link, T_link_grasp = seen
             return EdgeTarget(
-                frames=PartFrames(
-                    gripper_frame=grasp_frame_name(side), T_world_handle=_rows(T_world_handle)
+                frames=frames,
+                measurement=RelativePoseMeasurement(
+                    self.box.name, T_box_handle, link, T_link_grasp
                 ),
-                measurement=RelativePoseMeasurement(self.box.name, T_box_handle),
-                image_set=0,
-                robot_frame=grasp_frame_name(side),
-                key=(side, handle, _rows(T_world_handle)),
+                image_set=self.image_sets.index((link, self.box.name)),
+                robot_frame=None,
+                key=key,
             )
         if role != OBJECT_IN_SURFACE:
             raise InvalidControllerConfig(f"no edge target for the role {role!r}")

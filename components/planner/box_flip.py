@@ -4,14 +4,17 @@ For a one-hand route (gripper g on handle h) the edges are realised as follows, 
 configuration on both soles with the CoM at the support centroid (`BoxFlipProblem.balance`):
 
 * grasp: seeds (g's arm and the torso drawn in their limits) projected onto the grasp of h
-  at the box's start placement, with the head looking at the box, until one is
-  collision-free (`BoxFlipConfig.grasp_samples`);
+  at the box's start placement, with the head looking just out of h (box and gripper tags
+  in view, `box_guides.approach_look_point`), until one is collision-free
+  (`BoxFlipConfig.grasp_samples`);
 * ``approach`` / ``retreat``: the gripper on the straight line along h's approach axis,
-  projected sample by sample (`leaf_path.follow_guide`);
+  projected sample by sample (`leaf_path.follow_guide`), the head looking where the grasp
+  does (the retreat from the goal: at the box centre, where the place left it);
 * ``lift``, ``transfer``, ``place``: the box on a sampled path (up by the lift height, up to
   a sampled height with a sampled shift towards the robot, half a turn about the world axis
   that takes the start placement to the goal in a sampled direction, down above the goal,
-  down onto it), the gripper following it and the head keeping the box in view;
+  down onto it), the gripper following it and the head keeping the box in view (its gaze
+  sliding to the box centre during the lift);
 * ``transit``: straight joint motions with the root and legs re-projected onto balance;
   when that sweeps the hand through the table, the hand first backs away from it along a
   line (`BoxFlipConfig.home_vias`).
@@ -38,6 +41,7 @@ from components.planner.box_flip_routes import Route, box_flip_routes
 from components.planner.box_guides import (
     BoxPath,
     along_local_z,
+    approach_look_point,
     hand_at,
     look_at_held,
     look_at_point,
@@ -83,6 +87,13 @@ class _Run:
     samples: int = 0
 
 
+def _in_world(
+    T_world_box: npt.NDArray[np.float64], p_box: npt.ArrayLike
+) -> npt.NDArray[np.float64]:
+    """A point of the box frame in the world (3,)."""
+    return T_world_box[:3, :3] @ np.asarray(p_box, dtype=np.float64) + T_world_box[:3, 3]
+
+
 def _leaf(out: LeafPath, what: str) -> npt.NDArray[np.float64]:
     if out.path is None:
         raise _Failed(f"{what}: {out.reason} at s = {out.at:.2f}")
@@ -104,7 +115,7 @@ def _sample_grasp(
     lo, hi = m.lowerPositionLimit[moving], m.upperPositionLimit[moving]
     cons = [*p.balance, hand_at(p, gripper, T0 @ p.T_box_handle[handle])]
     if p.config.look_at:
-        cons.append(look_at_point(p, T0[:3, 3]))
+        cons.append(look_at_point(p, _in_world(T0, approach_look_point(p, handle))))
     cs = ConstraintSet(m, tuple(cons))
     checker = p.checkers["on_table:start"]
     for _ in range(p.config.grasp_samples):
@@ -125,14 +136,18 @@ def _sample_grasp(
 def _line(
     run: _Run, q: npt.NDArray[np.float64], gripper: str, handle: str, placement: str
 ) -> npt.NDArray[np.float64]:
-    """From the grasp at `placement` back to the pre-grasp (the retreat direction)."""
+    """From the grasp at `placement` back to the pre-grasp (the retreat direction). The head
+    looks where the approach does at the start, at the box centre (where the place left it)
+    at the goal."""
     p = run.problem
     T_box = p.placements[placement]
     T_h = T_box @ p.T_box_handle[handle]
     d = p.config.pregrasp_distance_m
+    p_box = approach_look_point(p, handle) if placement == "start" else np.zeros(3)
+    p_look = _in_world(T_box, p_box)
 
     def guide(s: float) -> tuple:
-        look = (look_at_point(p, T_box[:3, 3]),) if p.config.look_at else ()
+        look = (look_at_point(p, p_look),) if p.config.look_at else ()
         return (hand_at(p, gripper, along_local_z(T_h, -d * s)), *look)
 
     steps = max(1, int(np.ceil(d / p.config.path_step_m)))
@@ -151,9 +166,11 @@ def _carry(
         bp = BoxPath.through(poses[i : i + 2], [long_way])
         on_table = i in (0, len(poses) - 2)  # lift and place: the box touches the table
 
-        def guide(s: float, bp: BoxPath = bp) -> tuple:
-            # the head follows the box all the way (switching the look-at on would jump)
-            look = (look_at_held(p, gripper, handle),) if p.config.look_at else ()
+        def guide(s: float, bp: BoxPath = bp, first: bool = i == 0) -> tuple:
+            # the head follows the box all the way (switching the look-at on would jump); on
+            # the lift its gaze slides from the approach's point to the box centre
+            p_box = (1.0 - s) * approach_look_point(p, handle) if first else np.zeros(3)
+            look = (look_at_held(p, gripper, handle, p_box),) if p.config.look_at else ()
             return (hand_at(p, gripper, bp.at(s) @ p.T_box_handle[handle]), *look)
 
         steps = bp.steps(p.config.path_step_m, p.config.path_step_rad)

@@ -67,6 +67,9 @@ class BoxFlipConfig:
         look_at: Keep the box centre on the head camera's optical axis on approach, lift,
             transfer and place edges (while held, all the way: switching it on before the
             place would make the head jump).
+        look_out_of_handle_m: On the approach, the head looks at the point this far out of
+            the handle along its approach axis (box and gripper tags both in view); during the
+            lift its gaze slides from there to the box centre.
         velocity_scale: Fraction of the URDF velocity limits used.
         root_speed: Root linear (m/s) and angular (rad/s) velocity limit.
         path_speed: Largest speed along a path parameter (per second of path length).
@@ -92,6 +95,7 @@ class BoxFlipConfig:
     min_support_margin_m: float = 0.03
     joint_margin_rad: float = 0.005
     look_at: bool = True
+    look_out_of_handle_m: float = 0.04
     velocity_scale: float = 0.5
     root_speed: tuple[float, float] = (0.3, 0.5)
     path_speed: float = 0.6

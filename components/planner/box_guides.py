@@ -137,9 +137,25 @@ def look_at_point(problem: BoxFlipProblem, p_world: npt.ArrayLike) -> Constraint
     return LookAtConstraint("look at the box", problem.camera_frame_id, WORLD_FRAME, p)  # type: ignore[arg-type]
 
 
-def look_at_held(problem: BoxFlipProblem, gripper: str, handle: str) -> Constraint:
-    """The optical axis through the centre of the box held by `gripper` at `handle`."""
-    p = tuple(float(x) for x in problem.T_grasp_box(handle)[:3, 3])
+def approach_look_point(problem: BoxFlipProblem, handle: str) -> npt.NDArray[np.float64]:
+    """Where the head looks while a hand comes to `handle`, in the box frame (3,): out of the
+    handle along its approach axis, between the box and the hand, so that the camera sees
+    the box's tags and the gripper's together (looking at the box centre, the hand is at
+    the image's edge or out of it)."""
+    out = -problem.config.look_out_of_handle_m
+    return (problem.T_box_handle[handle] @ np.array([0.0, 0.0, out, 1.0]))[:3]
+
+
+def look_at_held(
+    problem: BoxFlipProblem,
+    gripper: str,
+    handle: str,
+    p_box: npt.ArrayLike = (0.0, 0.0, 0.0),
+) -> Constraint:
+    """The optical axis through a point of the box (its centre by default, box frame) held
+    by `gripper` at `handle`."""
+    p_grasp = problem.T_grasp_box(handle) @ np.array([*np.asarray(p_box, dtype=float), 1.0])
+    p = tuple(float(x) for x in p_grasp[:3])
     return LookAtConstraint(
         "look at the held box",
         problem.camera_frame_id,

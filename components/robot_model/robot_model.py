@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import xml.etree.ElementTree as ET
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -178,3 +179,14 @@ def reference_posture(spec: RobotSpec, name: str) -> tuple[float, ...]:
     robot = build_robot_model(spec)
     q = reference_configuration(robot, name)
     return tuple(float(q[i]) for i in robot.actuated_q_index)
+
+
+@functools.cache
+def link_names(spec: RobotSpec) -> frozenset[str]:
+    """The links of the spec's URDF (cached per spec: no model is built).
+
+    Raises:
+        RobotModelError: As `description_file`.
+    """
+    root = ET.fromstring(description_file(spec.urdf).read_text())
+    return frozenset(str(link.get("name")) for link in root.iter("link"))

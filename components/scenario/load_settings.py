@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from components.robot_model import ROBOT_SPECS, RobotModelError, reference_posture
+from components.robot_model import ROBOT_SPECS, RobotModelError, link_names, reference_posture
 from components.scenario.faults import (
     BaseLocalisationFault,
     CameraIntrinsicsFault,
@@ -17,6 +17,8 @@ from components.scenario.faults import (
     TagOcclusion,
     ToolOffsetFault,
 )
+from components.scenario.load_objects import read_tags
+from components.scenario.objects import TaggedLink
 from components.scenario.reader import TableReader
 from components.scenario.settings import BasePose, CameraSettings, RobotSettings, Timing
 
@@ -61,8 +63,27 @@ def read_robot(r: TableReader) -> RobotSettings:
     )
     if "home" not in dict(postures):
         raise postures_r.error("home", "missing required posture (the folded arm)")
+    tagged = _read_tagged_links(r, model)
     r.finish()
-    return RobotSettings(model, base, postures)
+    return RobotSettings(model, base, postures, tagged)
+
+
+def _read_tagged_links(r: TableReader, model: str) -> tuple[TaggedLink, ...]:
+    """The `[[robot.tagged_links]]` array: tags on links of the robot, one entry per link."""
+    links = link_names(ROBOTS[model]())
+    tagged: list[TaggedLink] = []
+    for t in r.tables("tagged_links"):
+        link = t.string("link")
+        if link not in links:
+            raise t.error("link", f"{link!r} is not a link of {model}")
+        if any(link == other.link for other in tagged):
+            raise t.error("link", f"{link!r} is listed twice")
+        tags = read_tags(t, "tags")
+        if not tags:
+            raise t.error("tags", "a tagged link carries at least one tag")
+        t.finish()
+        tagged.append(TaggedLink(link, tags))
+    return tuple(tagged)
 
 
 def read_timing(r: TableReader) -> Timing:

@@ -52,6 +52,7 @@ def parse_scenario(data: dict[str, Any], file: str) -> Scenario:
         )
         for t in tags
     ]
+    tag_ids += [t.id for link in robot.tagged_links for t in link.tags]
     if len(set(tag_ids)) != len(tag_ids):
         raise root.error("tags", f"tag ids must be unique across objects, got {tag_ids}")
     scenario = Scenario(

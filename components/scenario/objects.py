@@ -32,6 +32,22 @@ class Tag:
 
 
 @dataclass(frozen=True)
+class TaggedLink:
+    """AprilTags fixed on a link of the robot (the grippers' tags of the box flip).
+
+    Vision sees the link as an object named after it, so an edge task can measure a robot
+    frame through its own tags instead of through the kinematic chain from the camera.
+
+    Attributes:
+        link: A link of the robot's URDF (the object frame of its tags).
+        tags: The tags, poses in the link frame.
+    """
+
+    link: str
+    tags: tuple[Tag, ...]
+
+
+@dataclass(frozen=True)
 class Box:
     """A box shape of an object, in the object's frame.
 

@@ -91,12 +91,14 @@ class Scenario:
         return make_spec(extra_frames=tuple(frames))
 
     def tagged_objects(self) -> tuple[tuple[str, tuple[Tag, ...]], ...]:
-        """(object name, its tags) for every object of the task that carries tags."""
+        """(object name, its tags) for every object that carries tags: the task's, then the
+        robot's tagged links (named after the link)."""
+        links = tuple((t.link, t.tags) for t in self.robot.tagged_links)
         if isinstance(self.task, DeburringTask):
-            return ((self.part.name, self.part.tags), (self.tool.name, self.tool.tags))
+            return ((self.part.name, self.part.tags), (self.tool.name, self.tool.tags), *links)
         assert isinstance(self.task, BoxFlipTask)
         return ((self.task.surface.name, self.task.surface.tags),
-                (self.task.box.name, self.task.box.tags))  # fmt: skip
+                (self.task.box.name, self.task.box.tags), *links)  # fmt: skip
 
     def tag_map(self) -> dict[int, TagPlacement]:
         """Every tag of the scenario: id -> object, size and pose on the object."""

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from components.scenario.objects import TaggedLink
+
 
 @dataclass(frozen=True)
 class BasePose:
@@ -34,16 +36,18 @@ class RobotSettings:
     """The robot of the scenario.
 
     Attributes:
-        model: Robot kind (only ``tiago``).
+        model: Robot kind (``tiago`` or ``talos``).
         base_start: True start pose of the base.
         postures: Named postures, each a tuple of (joint name, position) over every actuated
             joint in the robot spec's order (rad for revolute, m for prismatic joints).
             ``home`` (the folded arm) is always present.
+        tagged_links: Links that carry AprilTags (none by default).
     """
 
     model: str
     base_start: BasePose
     postures: tuple[tuple[str, tuple[tuple[str, float], ...]], ...]
+    tagged_links: tuple[TaggedLink, ...] = ()
 
     def posture(self, name: str) -> tuple[float, ...]:
         """Joint positions of a named posture, in actuated-joint order (rad or m)."""

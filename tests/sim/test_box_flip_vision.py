@@ -8,10 +8,16 @@ from pathlib import Path
 import cv2
 import numpy as np
 import numpy.typing as npt
+import pinocchio as pin
 import pytest
 
+from components.planner.box_flip import search_box_flip
+from components.planner.box_flip_problem import build_box_flip_problem
+from components.planner.result import PlannedPath
 from components.robot_model import build_robot_model
+from components.robot_model.talos_grasp import talos_grasp_frames
 from components.scenario import Faults, load_scenario
+from components.scenario.task import BoxFlipTask
 from components.vision import CameraModel, TagDetector, estimate_object_poses
 from components.vision.component import build_tag_map
 from sim.box_flip_world import BoxFlipWorld
@@ -57,3 +63,40 @@ def test_box_and_table_poses_match_ground_truth_at_the_start_pose() -> None:
     dp, dr = _errors(T_table_box, np.linalg.inv(truth["table"]) @ truth["box"])
     print(f"box in table: {dp * 1e3:.2f} mm, {np.degrees(dr):.2f} deg")
     assert dp < 3e-3 and dr < np.radians(1.0), (dp, np.degrees(dr))
+
+
+def test_the_gripper_on_the_handle_is_measured_by_its_tags_and_the_boxs() -> None:
+    # What an approach part servoes: the grasp frame in the handle, both read off one image
+    # (the gripper by the tags on its base link), at the planned grasp and halfway there.
+    scenario = dataclasses.replace(load_scenario(BOX_FLIP), faults=Faults())
+    problem = build_box_flip_problem(scenario)
+    plan = search_box_flip(problem, 0).result
+    assert isinstance(plan, PlannedPath), plan
+    approach = next(p for p in plan.parts if p.kind == "approach")
+    link, handle = f"gripper_{approach.gripper}_base_link", approach.handle.split("/")[-1]
+    (grasp,) = [g for g in talos_grasp_frames() if g.parent_frame == link]
+    task = scenario.task
+    assert isinstance(task, BoxFlipTask)
+    T_box_handle = next(h.pose.matrix() for h in task.box.handles if h.name == handle)
+    world = BoxFlipWorld(scenario, 0, render=True, robot_model=problem.robot)
+    tag_map = build_tag_map(str(BOX_FLIP))
+    try:
+        camera = CameraModel.from_intrinsics(*world.reported_intrinsics())
+        for t in (0.5 * (approach.t_start_s + approach.t_end_s), approach.t_end_s):
+            q = plan.trajectory.evaluate(problem.model, t).q
+            world.robot.reset(q[7:], pin.XYZQUATToSE3(q[:7]).homogeneous)
+            gray = np.asarray(cv2.cvtColor(world.render_true(), cv2.COLOR_RGB2GRAY), np.uint8)
+            estimates = estimate_object_poses(TagDetector().detect(gray).observations, tag_map,
+                                              camera)  # fmt: skip
+            seen = {e.object_name: e.T_cam_object for e in estimates}
+            assert {link, "box"} <= set(seen), (t, sorted(seen))
+            measured = (np.linalg.inv(T_box_handle) @ np.linalg.inv(seen["box"]) @ seen[link]
+                        @ grasp.matrix())  # fmt: skip
+            T_world_grasp = world.T_world_grasp(link)
+            assert T_world_grasp is not None
+            true = np.linalg.inv(world.T_world_box() @ T_box_handle) @ T_world_grasp
+            dp, dr = _errors(measured, true)
+            print(f"t = {t:.2f} s: {dp * 1e3:.2f} mm, {np.degrees(dr):.2f} deg")
+            assert dp < 3e-3 and dr < np.radians(1.0), (t, dp, np.degrees(dr))
+    finally:
+        world.close()

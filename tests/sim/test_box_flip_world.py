@@ -55,6 +55,8 @@ def _turn(axis: int, angle_rad: float) -> np.ndarray:
 def test_box_rests_on_the_table_and_the_robot_stands(box_flip: Scenario, talos: RobotModel) -> None:
     world = _world(box_flip, talos, seed=1)
     np.testing.assert_allclose(world.robot.joint_positions(), box_flip.robot.home, atol=1e-6)
+    assert box_flip.robot.tagged_links  # the grippers' tags are visuals: they weigh nothing
+    assert world.robot.mass_kg == pytest.approx(90.27, abs=0.01)
     T_table, T_box = world.T_world_surface(), world.T_world_box()
     # Lying on the table's top face (within the float32 of a SAPIEN pose).
     task = _task(box_flip)

@@ -123,6 +123,11 @@ def _seen(component: ControllerComponent, q: np.ndarray, T_world_box, stamp_ns: 
         for name, T in (
             (task.box.name, T_world_box),
             (task.surface.name, task.surface.pose.matrix()),
+            # the grippers, seen by their tags where the kinematics put them
+            *(
+                (t.link, data.oMf[robot.frame_id(t.link)].homogeneous)
+                for t in component.scenario.robot.tagged_links
+            ),
         )
     )
     return ObjectPoses(Header(stamp_ns, stamp_ns // FRAME, "vision"), "head", "optical", objects)

@@ -237,14 +237,16 @@ def _tags_in_view(
 
 
 def test_the_tags_a_servoed_part_measures_stay_in_the_head_cameras_view(flip: Flip) -> None:
-    """Approach parts measure the box (its tags), place parts the box and the table: at every
-    20 ms of those parts at least one tag of each is whole in the nominal head image."""
+    """Approach parts measure the gripper on the box (their tags), place parts the box on the
+    table: at every 20 ms of those parts at least one tag of each is whole in the nominal head
+    image."""
     p, plan, m = flip.problem, flip.plan, flip.problem.model
     scenario = load_scenario(SCENARIO)
     task = scenario.task
     assert isinstance(task, BoxFlipTask)
     data = m.createData()
     T_table = task.surface.pose.matrix()
+    gripper_tags = {t.link: t.tags for t in scenario.robot.tagged_links}
     fewest: dict[tuple[str, str], int] = {}
     for part in (q for q in plan.parts if q.kind in ("approach", "place")):
         for t in np.arange(part.t_start_s, part.t_end_s + 1e-9, DT_S):
@@ -255,8 +257,19 @@ def test_the_tags_a_servoed_part_measures_stay_in_the_head_cameras_view(flip: Fl
             seen = {"box": _tags_in_view(T_camera, T_box, task.box.tags, scenario.camera)}
             if held:
                 seen["table"] = _tags_in_view(T_camera, T_table, task.surface.tags, scenario.camera)
+            else:
+                link = f"gripper_{part.gripper}_base_link"
+                T_link = data.oMf[m.getFrameId(link)].homogeneous
+                seen["gripper"] = _tags_in_view(
+                    T_camera, T_link, gripper_tags[link], scenario.camera
+                )
             for what, n in seen.items():
                 key = (part.kind, what)
                 fewest[key] = min(fewest.get(key, n), n)
-    assert set(fewest) == {("approach", "box"), ("place", "box"), ("place", "table")}
+    assert set(fewest) == {
+        ("approach", "box"),
+        ("approach", "gripper"),
+        ("place", "box"),
+        ("place", "table"),
+    }
     assert min(fewest.values()) >= 1, fewest

@@ -49,8 +49,12 @@ def test_box_flip_scenario_meets_the_issue() -> None:
     assert s.faults.object_slip.translation_m == pytest.approx(0.02)
     assert s.faults.object_slip.rotation_deg == pytest.approx(10.0)
     assert s.faults.surface_pose.enabled and s.faults.encoder_offsets.enabled
-    assert set(s.tag_map()) == {t.id for t in (*box.tags, *table.tags)}
+    grippers = {t.link: t.tags for t in s.robot.tagged_links}
+    assert set(grippers) == {"gripper_left_base_link", "gripper_right_base_link"}
+    gripper_tags = [t for tags in grippers.values() for t in tags]
+    assert set(s.tag_map()) == {t.id for t in (*box.tags, *table.tags, *gripper_tags)}
     assert s.tag_map()[20].object_name == "box" and s.tag_map()[30].object_name == "table"
+    assert s.tag_map()[40].object_name == "gripper_left_base_link"
 
 
 def test_a_posture_from_the_srdf_takes_the_overrides() -> None:
@@ -79,6 +83,25 @@ def test_box_flip_errors_name_the_field(raw: dict[str, Any]) -> None:
     data = copy.deepcopy(raw)
     data["surface"]["tags"][0]["id"] = 20  # also on the box
     assert "unique" in str(_error(data))
+
+
+def test_tagged_link_errors_name_the_field(raw: dict[str, Any]) -> None:
+    def error_of(change: Any) -> ScenarioError:
+        data = copy.deepcopy(raw)
+        change(data["robot"]["tagged_links"])
+        return _error(data)
+
+    wrong_link = error_of(lambda links: links[0].update(link="gripper_third_link"))
+    assert wrong_link.field == "robot.tagged_links[0].link"
+    assert "'gripper_third_link' is not a link of talos" in str(wrong_link)
+    twice = error_of(lambda links: links[1].update(link=links[0]["link"]))
+    assert twice.field == "robot.tagged_links[1].link" and "twice" in str(twice)
+    no_tags = error_of(lambda links: links[0].update(tags=[]))
+    assert no_tags.field == "robot.tagged_links[0].tags"
+    on_the_box = error_of(lambda links: links[0]["tags"][0].update(id=20))
+    assert "unique" in str(on_the_box)
+    unknown = error_of(lambda links: links[0].update(colour="red"))
+    assert "colour" in str(unknown)
 
 
 def test_deburring_parts_of_a_box_flip_are_a_clear_error() -> None:
