@@ -88,6 +88,47 @@ def bench_tick_round_trip(
     return statistics.median(per_tick)
 
 
+def bench_plain_round_trip(n: int) -> float:
+    """Median round trip of a bare payload between this process and a pong process: our
+    session settings and publishers, no runtime, codec, barrier or recorder (the floor the
+    tick round trip stands on, measured on the same machine at the same time)."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    run_id = f"p{secrets.token_hex(3)}"
+    bus = Bus(BusConfig(run_id=run_id, listen=(endpoint,)))
+    ping, pong = bus.publisher("bench/ping"), bus.topic_queue("bench/pong")
+    cmd = [sys.executable, __file__, "--pong", endpoint, run_id]
+    peer = subprocess.Popen(cmd)
+    try:
+        padding = bytes(392)  # with the sequence number, about a joint state's size
+        while pong.try_take() is None:  # until the pong process answers
+            ping(bytes(8) + padding)
+            time.sleep(0.01)
+        times = []
+        for i in range(1, n + 1):
+            payload = i.to_bytes(8, "little") + padding
+            start = time.perf_counter()
+            ping(payload)
+            while pong.take() != payload:  # skip the start-up's extra answers
+                pass
+            times.append(time.perf_counter() - start)
+        ping(b"")  # stop
+        peer.wait(timeout=30)
+    finally:
+        if peer.poll() is None:
+            peer.kill()
+        bus.close()
+    return statistics.median(times)
+
+
+def run_pong(endpoint: str, run_id: str) -> None:
+    """The other side of `bench_plain_round_trip`: echo every payload until an empty one."""
+    bus = Bus(BusConfig(run_id=run_id, connect=(endpoint,)))
+    pong, ping = bus.publisher("bench/pong"), bus.topic_queue("bench/ping")
+    while payload := ping.take():
+        pong(payload)
+    bus.close()
+
+
 def cpu_seconds(pid: int) -> float | None:
     """User + system CPU time of a running process; None once it has exited."""
     try:
@@ -168,7 +209,11 @@ def main() -> None:
                    help="run only this part of the bench")  # fmt: skip
     p.add_argument("--split", action="store_true",
                    help="also print the CPU time per tick of each process")  # fmt: skip
+    p.add_argument("--pong", nargs=2, metavar=("ENDPOINT", "RUN_ID"), help=argparse.SUPPRESS)
     args = p.parse_args()
+    if args.pong:
+        run_pong(*args.pong)
+        return
     if args.only in (None, "codec"):
         report_codec(args.runs)
     if args.only in (None, "tick"):
@@ -185,10 +230,19 @@ def report_codec(runs: int) -> None:
 
 def report_tick(runs: int, ticks: int, split: bool = False) -> None:
     cpu: list[dict[str, float]] | None = [] if split else None
-    rtt = bench_tick_round_trip(runs, ticks, cpu)
+    ticks_s, plain_s = [], []
+    for _ in range(runs):  # interleaved: both figures see the same machine
+        plain_s.append(bench_plain_round_trip(ticks))
+        ticks_s.append(bench_tick_round_trip(1, ticks, cpu))
+    rtt, plain = statistics.median(ticks_s), statistics.median(plain_s)
+    ratio = statistics.median(t / p for t, p in zip(ticks_s, plain_s, strict=True))
     print(
         f"barrier tick round trip sim->controller->sim: {rtt * 1e6:.0f} µs median of {runs} "
         f"runs of {ticks} ticks (goal ≤ 150)"
+    )
+    print(
+        f"  plain Zenoh round trip between two processes, same session settings: "
+        f"{plain * 1e6:.0f} µs median; tick / plain {ratio:.2f} (median of the runs' ratios)"
     )
     if cpu:
         names = sorted({n for run in cpu for n in run})
