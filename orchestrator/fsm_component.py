@@ -46,7 +46,8 @@ class FsmComponentConfig:
     """Attributes:
     scenario: Scenario file; its text goes in the plan request, its control rate is our tick.
     plan_seed: Planner seed.
-    goal: Hole names to visit (empty: the whole task).
+    goal: Hole names to visit (empty: the whole task); a box flip: ["placed"] ends after the
+        retreat from the placed box (no way back home).
     fsm: Thresholds, timeouts and the open-loop switch (its period is the scenario's).
     """
 

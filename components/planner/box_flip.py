@@ -254,7 +254,8 @@ def _realise_one_hand(run: _Run, route: Route) -> None:
         raise _Failed(f"transfer: no box path in {p.config.transfer_samples} samples ({reason})")
     away = _line(run, run.paths[-1][1][-1], g, h, "goal")
     run.paths.append((retreat, away))
-    run.paths.append((back, _to_home(run, away[-1], g, "goal")))
+    if p.config.return_home:
+        run.paths.append((back, _to_home(run, away[-1], g, "goal")))
 
 
 def _assemble(problem: BoxFlipProblem, run: _Run) -> PlannedPath:

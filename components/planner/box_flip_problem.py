@@ -67,6 +67,8 @@ class BoxFlipConfig:
         look_at: Keep the box centre on the head camera's optical axis on approach, lift,
             transfer and place edges (while held, all the way: switching it on before the
             place would make the head jump).
+        return_home: End with the free motion back to the start posture (False: the plan
+            ends with the retreat from the placed box, the request goal ``placed``).
         look_out_of_handle_m: On the approach, the head looks at the point this far out of
             the handle along its approach axis (box and gripper tags both in view); during the
             lift its gaze slides from there to the box centre.
@@ -96,6 +98,7 @@ class BoxFlipConfig:
     joint_margin_rad: float = 0.005
     look_at: bool = True
     look_out_of_handle_m: float = 0.04
+    return_home: bool = True
     velocity_scale: float = 0.5
     root_speed: tuple[float, float] = (0.3, 0.5)
     path_speed: float = 0.6

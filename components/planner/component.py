@@ -6,7 +6,8 @@ time, so replay and the FSM's latched input see it at the same logical time, how
 planning took). The scenario travels as TOML text in the request; the planning problem built
 from it (model, collision pairs, graph) is cached on the instance per text. A deburring
 scenario is planned by `plan_task` (the request's goal may pick holes), a box flip by
-`plan_box_flip` (its goal is the task's: the request's goal list must be empty). The cache is a
+`plan_box_flip` (the goal ``["placed"]`` ends the plan with the retreat from the placed box,
+without the way back home: reduced runs). The cache is a
 pure function of its key, so it changes no output and is not part of the state.
 """
 
@@ -29,6 +30,7 @@ from components.scenario import Scenario, ScenarioError, parse_scenario_text
 from components.trajectory import trajectory_to_msg
 
 SCENARIO_NAME = "scenario_toml"  # stands for the file in scenario error messages
+BOX_FLIP_PLACED = ("placed",)  # a box flip's shorter goal: the box placed, the hand retreated
 
 
 @dataclass(frozen=True)
@@ -168,8 +170,16 @@ class PlannerComponent:
         return plan_message(request, result)
 
     def _respond_box_flip(self, request: PlanRequest, problem: BoxFlipProblem) -> Plan | PlanFailed:
-        if request.goal:
-            return _failed(request, "invalid_request: a box flip takes no goal list", "goal")
+        goal = tuple(request.goal)
+        if goal not in ((), BOX_FLIP_PLACED):
+            return _failed(
+                request,
+                f"invalid_request: a box flip's goal is [] (flip, then back home) or "
+                f"{list(BOX_FLIP_PLACED)} (flip, retreat, stay), got {list(goal)}",
+                "goal",
+            )
+        if goal == BOX_FLIP_PLACED:
+            problem = replace(problem, config=replace(problem.config, return_home=False))
         result = plan_box_flip(problem, request.seed)
         if isinstance(result, PlanFailure):
             return _failed(request, f"{result.reason}: {result.detail}", result.subject)

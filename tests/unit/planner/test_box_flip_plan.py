@@ -185,6 +185,25 @@ def test_plan_scenario_and_the_component_plan_a_box_flip(flip: Flip) -> None:
     refused = component.respond(PlanRequest(header=header, request_id=4, scenario_toml=text,
                                             seed=SEED, goal=("h1",)))  # fmt: skip
     assert isinstance(refused, PlanFailed) and refused.subject == "goal"
+    assert "['placed']" in refused.reason and "['h1']" in refused.reason
+
+
+def test_the_placed_goal_ends_the_plan_with_the_retreat(flip: Flip) -> None:
+    text = SCENARIO.read_text(encoding="utf-8")
+    header = Header(stamp_ns=5_000_000, seq=1, source="fsm")
+    shorter = PlannerComponent(PlannerComponentConfig()).respond(
+        PlanRequest(header=header, request_id=5, scenario_toml=text, seed=SEED, goal=("placed",))
+    )
+    assert isinstance(shorter, Plan), shorter
+    full = [(p.kind, p.t_start_s, p.t_end_s) for p in flip.plan.parts]
+    assert [(p.kind, p.t_start_s, p.t_end_s) for p in shorter.parts] == full[:-1]
+    assert shorter.parts[-1].kind == "retreat"
+    m = flip.problem.model
+    stay = trajectory_from_msg(shorter.trajectory)
+    np.testing.assert_array_equal(  # the same motion up to the retreat's end, then nothing
+        stay.evaluate(m, stay.duration_s).q,
+        flip.plan.trajectory.evaluate(m, shorter.parts[-1].t_end_s).q,
+    )
 
 
 def test_the_posture_pull_moves_along_the_constraints_towards_the_posture(flip: Flip) -> None:
