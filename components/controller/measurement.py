@@ -14,8 +14,9 @@ the image's configuration (the head, torso and arm joints: no root, no localisat
 
 * Tiago's tool tip in a hole: A = the part (``T_part_hole``), B = the held tool
   (``T_tool_tip``), both seen — insensitive to how the tool sits in the hand too.
-* Talos' gripper on a handle: A = the box (``T_box_handle``), B = the grasp frame, through
-  the kinematics of the camera.
+* Talos' gripper on a handle: A = the box (``T_box_handle``), B = the gripper's base link,
+  seen by its tags (``T_link_grasp``); without tags on it, the grasp frame through the
+  kinematics of the camera.
 * Talos' held box on the table: A = the table (the surface frame), B = the box, both seen.
 
 Both object poses come from one image, so the result does not depend on where the robot
