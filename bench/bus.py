@@ -27,6 +27,7 @@ import zenoh
 import bus_schemas as bs
 from components.recorder.reader import McapLog
 from components.runtime.bus import Bus, BusConfig
+from orchestrator.cpu_latency import CpuWakeLatency
 from orchestrator.graph import DEMO_GRAPH, load_graph
 from orchestrator.launcher import Launcher, RunPlan, free_port
 
@@ -57,12 +58,13 @@ def bench_codec(runs: int) -> float:
 
 
 def bench_tick_round_trip(
-    runs: int, ticks: int, cpu: list[dict[str, float]] | None = None
+    runs: int, ticks: int, cpu: list[dict[str, float]] | None = None, awake: bool = True
 ) -> float:
     """Median over runs of (wall time of the run) / ticks, sim <-> controller, 10 joints.
 
     Args:
         cpu: If given, gets one entry per run: CPU seconds per tick of each process.
+        awake: Hold the CPUs out of deep idle states, as the launcher does by default.
     """
     per_tick = []
     for _ in range(runs):
@@ -73,6 +75,7 @@ def bench_tick_round_trip(
                 out_dir=Path(tmp),
                 until_ns=ticks * 5_000_000,
                 config_overrides={"sim": {"joints": 10}},
+                hold_cpus_awake=awake,
             )
             with Launcher(plan) as launcher:
                 sampler = CpuSampler(launcher) if cpu is not None else None
@@ -88,7 +91,7 @@ def bench_tick_round_trip(
     return statistics.median(per_tick)
 
 
-def bench_plain_round_trip(n: int) -> float:
+def bench_plain_round_trip(n: int, awake: bool = True) -> float:
     """Median round trip of a bare payload between this process and a pong process: our
     session settings and publishers, no runtime, codec, barrier or recorder (the floor the
     tick round trip stands on, measured on the same machine at the same time)."""
@@ -98,6 +101,9 @@ def bench_plain_round_trip(n: int) -> float:
     ping, pong = bus.publisher("bench/ping"), bus.topic_queue("bench/pong")
     cmd = [sys.executable, __file__, "--pong", endpoint, run_id]
     peer = subprocess.Popen(cmd)
+    cpus = CpuWakeLatency(0)
+    if awake:
+        cpus.hold()
     try:
         padding = bytes(392)  # with the sequence number, about a joint state's size
         while pong.try_take() is None:  # until the pong process answers
@@ -117,6 +123,7 @@ def bench_plain_round_trip(n: int) -> float:
         if peer.poll() is None:
             peer.kill()
         bus.close()
+        cpus.release()
     return statistics.median(times)
 
 
@@ -209,6 +216,8 @@ def main() -> None:
                    help="run only this part of the bench")  # fmt: skip
     p.add_argument("--split", action="store_true",
                    help="also print the CPU time per tick of each process")  # fmt: skip
+    p.add_argument("--allow-cpu-idle", action="store_true",
+                   help="let the CPUs idle deeply (the launcher holds them awake)")  # fmt: skip
     p.add_argument("--pong", nargs=2, metavar=("ENDPOINT", "RUN_ID"), help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.pong:
@@ -217,7 +226,7 @@ def main() -> None:
     if args.only in (None, "codec"):
         report_codec(args.runs)
     if args.only in (None, "tick"):
-        report_tick(args.runs, args.ticks, args.split)
+        report_tick(args.runs, args.ticks, args.split, awake=not args.allow_cpu_idle)
     if args.only in (None, "recorder"):
         report_recorder(args.runs)
 
@@ -228,12 +237,12 @@ def report_codec(runs: int) -> None:
     )
 
 
-def report_tick(runs: int, ticks: int, split: bool = False) -> None:
+def report_tick(runs: int, ticks: int, split: bool = False, awake: bool = True) -> None:
     cpu: list[dict[str, float]] | None = [] if split else None
     ticks_s, plain_s = [], []
     for _ in range(runs):  # interleaved: both figures see the same machine
-        plain_s.append(bench_plain_round_trip(ticks))
-        ticks_s.append(bench_tick_round_trip(1, ticks, cpu))
+        plain_s.append(bench_plain_round_trip(ticks, awake))
+        ticks_s.append(bench_tick_round_trip(1, ticks, cpu, awake))
     rtt, plain = statistics.median(ticks_s), statistics.median(plain_s)
     ratio = statistics.median(t / p for t, p in zip(ticks_s, plain_s, strict=True))
     print(

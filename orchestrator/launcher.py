@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from components.runtime.bus import Bus, BusConfig
+from orchestrator.cpu_latency import CpuWakeLatency
 from orchestrator.graph import LaunchGraph
 from orchestrator.processes import ProcessSet
 
@@ -45,6 +46,7 @@ class RunPlan:
     metadata: Mapping[str, str] = field(default_factory=dict)
     config_overrides: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     until_ns: int | None = None
+    hold_cpus_awake: bool = True  # see `cpu_latency.CpuWakeLatency`
 
 
 class Launcher:
@@ -60,6 +62,7 @@ class Launcher:
         self._changed = threading.Condition()
         self._on_death = on_death
         self._stopping = False
+        self._cpus_awake = CpuWakeLatency(0)
         self.bus: Bus | None = None
 
     def _on_alive(self, component: str, alive: bool) -> None:
@@ -141,6 +144,8 @@ class Launcher:
 
     def start_infrastructure(self) -> None:
         """The router (this process's session) and the recorder."""
+        if self.plan.hold_cpus_awake:
+            self._cpus_awake.hold()
         self.bus = Bus(self.bus_config)
         self.bus.watch_alive(self._on_alive)
         argv = ["-m", "components.recorder", "--run-id", self.plan.run_id,
@@ -173,6 +178,7 @@ class Launcher:
         if self.bus is not None:
             self.bus.close()
             self.bus = None
+        self._cpus_awake.release()
         return codes
 
     def __enter__(self) -> Launcher:
