@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from bus_schemas import FsmState, Plan, decode
+from components.runtime.bus import TopicQueue
 from components.scenario import load_scenario
 from orchestrator.evaluation import evaluate_recording, format_table
 from orchestrator.graph import DEFAULT_GRAPH, LaunchGraph, ProcessEntry, load_graph
@@ -59,10 +60,21 @@ class RunWatch:
     # each component's last step trace, decoded only to name a laggard: decoding ~800
     # traces a simulated second cost the launcher a tenth of a core
     last_trace: dict[str, tuple[str, bytes]] = field(default_factory=dict)
+    # where the newest trace of each component waits (`poll_traces`)
+    trace_sources: list[TopicQueue] = field(default_factory=list)
 
     def on_trace(self, topic: str, payload: bytes) -> None:
         self.last_trace[topic.split("/", 1)[0]] = (topic, payload)
         self.last_progress = time.monotonic()
+
+    def poll_traces(self) -> None:
+        """Take the newest trace of each component from `trace_sources`. (Looked at now and
+        then, not a callback per trace: ~600 a simulated second kept a thread of the
+        launcher busy.)"""
+        for source in self.trace_sources:
+            payload = source.try_take()
+            if payload is not None:
+                self.on_trace(source.topic, payload)
 
     def last_tick_ns(self) -> dict[str, int]:
         """The tick of each component's last step."""
@@ -153,7 +165,7 @@ def launch(opts: LaunchOptions, on_started: Callable[[Launcher], None] | None = 
         assert launcher.bus is not None
         launcher.bus.subscribe("fsm/state", watch.on_state)
         launcher.bus.subscribe("planner/plan", watch.on_plan)
-        launcher.bus.subscribe("*/step_trace", watch.on_trace)
+        watch.trace_sources = [launcher.bus.latest(f"{n}/step_trace") for n in graph.names()]
         launcher.start_components()
         print(f"run {run_id}: all components alive, planning...", file=sys.stderr)
         if on_started is not None:
@@ -172,6 +184,7 @@ def _wait(watch: RunWatch, opts: LaunchOptions, started: float) -> str:
     while not watch.finished.wait(0.5):
         if time.monotonic() - started > opts.wall_timeout_s:
             return "wall-clock timeout"
+        watch.poll_traces()
         if watch.check_stall(opts.stall_timeout_s):
             return watch.stalled
     return "finished"

@@ -37,13 +37,17 @@ def clip_velocity_command(
 
 
 def integrate_targets(
-    target: npt.NDArray[np.float64],
-    velocity: npt.NDArray[np.float64],
-    lower: npt.NDArray[np.float64],
-    upper: npt.NDArray[np.float64],
+    target: Sequence[float],
+    velocity: Sequence[float],
+    lower: Sequence[float],
+    upper: Sequence[float],
     dt_s: float,
-) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+) -> tuple[list[float], list[float]]:
     """One step of the command integration: (new targets, velocities; 0 where a limit stopped).
+
+    Python floats, not numpy: for a dozen joints, each numpy call costs more than the loop.
+    The clipping is numpy's (``np.clip``: the bound unless the value is strictly inside), so
+    the results are the same bits as ``np.clip(target + velocity * dt_s, lower, upper)``.
 
     Args:
         target: Current drive targets, (n,).
@@ -52,20 +56,25 @@ def integrate_targets(
         upper: Upper joint limits, (n,).
         dt_s: Physics step, in seconds.
     """
-    moved = target + velocity * dt_s
-    clipped = np.clip(moved, lower, upper)
-    return clipped, np.where(clipped != moved, 0.0, velocity)
+    targets, velocities = [], []
+    for q, v, lo, hi in zip(target, velocity, lower, upper, strict=True):
+        moved = q + v * dt_s
+        above = moved if moved > lo else lo
+        clipped = above if above < hi else hi
+        targets.append(clipped)
+        velocities.append(0.0 if clipped != moved else v)
+    return targets, velocities
 
 
 def apply_targets(
     joints: Sequence[sapien.physx.PhysxArticulationJoint],
-    target: npt.NDArray[np.float64],
-    velocity: npt.NDArray[np.float64],
+    target: Sequence[float],
+    velocity: Sequence[float],
 ) -> None:
     """Set each joint's drive position and velocity targets."""
     for joint, q, v in zip(joints, target, velocity, strict=True):
-        joint.set_drive_target(float(q))
-        joint.set_drive_velocity_target(float(v))
+        joint.set_drive_target(q)
+        joint.set_drive_velocity_target(v)
 
 
 class JointDrives:
@@ -95,8 +104,10 @@ class JointDrives:
         self.lower = np.asarray(model.lowerPositionLimit[q_index], dtype=np.float64)
         self.upper = np.asarray(model.upperPositionLimit[q_index], dtype=np.float64)
         self.velocity_limit = np.asarray(model.velocityLimit[v_index], dtype=np.float64)
-        self.target = np.zeros(len(self.joints))
-        self.velocity = np.zeros(len(self.joints))
+        # the per-step state as Python floats (see `integrate_targets`)
+        self._limits = (self.lower.tolist(), self.upper.tolist())
+        self.target: list[float] = [0.0] * len(self.joints)
+        self.velocity: list[float] = [0.0] * len(self.joints)
 
     def reset(self, q: npt.ArrayLike) -> None:
         """Teleport the joints to `q` (spec order, clipped to the limits) at rest, targets there."""
@@ -105,18 +116,18 @@ class JointDrives:
         qpos[self.to_sapien] = q
         self.articulation.set_qpos(qpos.astype(np.float32))
         self.articulation.set_qvel(np.zeros(len(q), dtype=np.float32))
-        self.target = q.copy()
-        self.velocity = np.zeros(len(q))
+        self.target = q.tolist()
+        self.velocity = [0.0] * len(q)
         apply_targets(self.joints, self.target, self.velocity)
 
     def command(self, velocity: npt.ArrayLike) -> None:
         """Set the commanded joint velocities (spec order, rad/s or m/s; clipped to limits)."""
-        self.velocity = clip_velocity_command(velocity, self.velocity_limit)
+        self.velocity = clip_velocity_command(velocity, self.velocity_limit).tolist()
 
     def advance(self, dt_s: float) -> None:
         """Integrate the command into the drive targets for one physics step of `dt_s`."""
         self.target, self.velocity = integrate_targets(
-            self.target, self.velocity, self.lower, self.upper, dt_s
+            self.target, self.velocity, *self._limits, dt_s
         )
         apply_targets(self.joints, self.target, self.velocity)
 
@@ -150,7 +161,7 @@ class DrivenArticulation:
 
     def drive_targets(self) -> npt.NDArray[np.float64]:
         """Current drive targets, spec order."""
-        return self.drives.target.copy()
+        return np.array(self.drives.target, dtype=np.float64)
 
     def link_pose(self, name: str) -> npt.NDArray[np.float64]:
         """World pose of a link, 4x4 (KeyError if absent)."""

@@ -129,7 +129,9 @@ def apply_image_faults(
     noise = scenario.faults.image_noise
     if noise.enabled and noise.sigma > 0.0:
         draws = rng_for(seed, 2, frame_index).integers(0, 1 << 16, out.shape, dtype=np.uint16)
-        noisy = rounded_gaussian_table(noise.sigma).take(draws)  # int16: room below 0
+        # int16: room below 0. Indices converted to intp first: `take` with uint16 ones
+        # converts them element by element, at twice the cost of the lookup itself.
+        noisy = rounded_gaussian_table(noise.sigma).take(draws.astype(np.intp))
         noisy += out
         out = np.clip(noisy, 0, 255, out=noisy).astype(np.uint8)
     return out

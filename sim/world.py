@@ -19,7 +19,7 @@ from sim.assets import new_asset_folder
 from sim.base import DiffDriveLimits, PlanarPose, clip_command, integrate_unicycle, wrap_angle
 from sim.camera import mount_head_camera, set_camera_shader
 from sim.errors import SimError
-from sim.ground_truth import ToolContact, strongest_contacts, tool_contacts
+from sim.ground_truth import ToolContact, ToolContactReader, strongest_contacts
 from sim.head_camera import HeadCameraWorld
 from sim.poses import from_sapien, planar_matrix
 from sim.robot import SimRobot
@@ -92,6 +92,10 @@ class World(HeadCameraWorld):
             self.camera = mount_head_camera(
                 self.robot.links[scenario.camera.frame], scenario.camera
             )
+        self._contacts = ToolContactReader(self.scene, scenario.tool.name, self.dt_s)
+        # constants read every tick, computed once
+        self._dt_ns = scenario.timing.physics_dt_ns
+        self._T_tool_tip = scenario.tool.bit.T_tool_tip()
         self.time_ns = 0
         self._base = PlanarPose(*scenario.robot.base_start.as_tuple())
         self._base_cmd = (0.0, 0.0)
@@ -100,6 +104,7 @@ class World(HeadCameraWorld):
     def close(self) -> None:
         """Release the scene and delete the generated assets."""
         self.scene = None  # type: ignore[assignment]
+        self._contacts.close()
         shutil.rmtree(self._assets, ignore_errors=True)
 
     # ---- commands and time ------------------------------------------------------------
@@ -129,7 +134,7 @@ class World(HeadCameraWorld):
         self.robot.set_base_pose(self._base.x_m, self._base.y_m, self._base.yaw_rad)
         self.robot.advance(self.dt_s)
         self.scene.step()
-        self.time_ns += self.scenario.timing.physics_dt_ns
+        self.time_ns += self._dt_ns
 
     def step_tick(self, collect_contacts: bool = False) -> tuple[ToolContact, ...]:
         """Advance one control tick (`timing.steps_per_tick` physics steps).
@@ -205,7 +210,7 @@ class World(HeadCameraWorld):
 
     def T_world_tip(self) -> npt.NDArray[np.float64]:
         """True pose of the bit tip (z along the bit), 4x4."""
-        return self.T_world_tool() @ self.scenario.tool.bit.T_tool_tip()
+        return self.T_world_tool() @ self._T_tool_tip
 
     def T_world_camera(self) -> npt.NDArray[np.float64]:
         """True pose of the camera's optical frame, 4x4."""
@@ -238,4 +243,4 @@ class World(HeadCameraWorld):
 
     def tool_contacts(self) -> tuple[ToolContact, ...]:
         """Contacts of the tool (drill body, handle, bit) with the world in the last step."""
-        return tool_contacts(self.scene, self.scenario.tool.name, self.dt_s)
+        return self._contacts.read()

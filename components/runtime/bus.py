@@ -177,6 +177,14 @@ class Bus:
         self._entities.append(sub)
         return TopicQueue(sub, topic)
 
+    def latest(self, topic: str) -> TopicQueue:
+        """One topic of the run whose queue keeps only the newest payload (Zenoh drops the
+        older ones: a ring of one), so a watcher that looks now and then runs no Python per
+        sample; `TopicQueue.try_take` gives it, or None if none came since the last look."""
+        sub = self.session.declare_subscriber(self.cfg.key(topic), zenoh.handlers.RingChannel(1))
+        self._entities.append(sub)
+        return TopicQueue(sub, topic)
+
     def declare_alive(self, component: str) -> None:
         """Declare this component's liveliness token (gone when the process dies)."""
         self._entities.append(
