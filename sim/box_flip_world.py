@@ -387,13 +387,6 @@ class BoxFlipWorld(HeadCameraWorld):
         yaw = self.odometry().yaw_rad
         return float(math.cos(yaw) * v[0] + math.sin(yaw) * v[1]), float(w[2])
 
-    def capture(self) -> npt.NDArray[np.uint8] | None:
-        """The head camera image with its noise (None when the frame is dropped)."""
-        index = self.time_ns // self.scenario.camera.period_ns
-        if fault_lib.frame_dropped(self.scenario, self.seed, index):
-            return None
-        return fault_lib.apply_image_faults(self.render_true(), self.scenario, self.seed, index, [])
-
     # ---- ground truth -----------------------------------------------------------------
     def T_world_box(self) -> npt.NDArray[np.float64]:
         """True pose of the box, 4x4."""

@@ -18,7 +18,7 @@ Pitfall (SAPIEN 3.0.3): ``camera.get_picture_names()`` crashes the process; do n
 from __future__ import annotations
 
 from collections.abc import Iterator
-from contextlib import contextmanager, nullcontext
+from contextlib import contextmanager
 
 import cv2
 import numpy as np
@@ -163,31 +163,43 @@ def outside_view(
     return np.any([np.all(v < 0.0, axis=1) for v in planes], axis=0)
 
 
-@contextmanager
-def culled_to_view(
+def hide_out_of_view(
     scene: sapien.Scene, camera: sapien.render.RenderCameraComponent
-) -> Iterator[None]:
-    """Hide the render bodies outside the camera's view, restore them on exit.
+) -> list[tuple[sapien.render.RenderBodyComponent, float]]:
+    """Hide the render bodies outside the camera's view; returns them with their visibility,
+    for `restore_visibility`.
 
     The picture is the same: hidden bodies would cover no pixel. Not with a shadow-casting
     light (a body out of view may shadow one in view): then nothing is hidden.
     """
     system = scene.render_system
     if any(light.shadow for light in system.lights):
-        yield
-        return
+        return []
     bodies = [b for b in system.render_bodies if b.render_shapes and b.visibility > 0.0]
     boxes = np.array([b.get_global_aabb_fast() for b in bodies], dtype=np.float64)
     out = outside_view(camera, boxes.reshape(-1, 2, 3))
-    hidden = [b for b, o in zip(bodies, out, strict=True) if o]
-    visibility = [b.visibility for b in hidden]
-    for body in hidden:
+    hidden = [(b, b.visibility) for b, o in zip(bodies, out, strict=True) if o]
+    for body, _ in hidden:
         body.visibility = 0.0
+    return hidden
+
+
+def restore_visibility(hidden: list[tuple[sapien.render.RenderBodyComponent, float]]) -> None:
+    """Undo `hide_out_of_view`."""
+    for body, v in hidden:
+        body.visibility = v
+
+
+@contextmanager
+def culled_to_view(
+    scene: sapien.Scene, camera: sapien.render.RenderCameraComponent
+) -> Iterator[None]:
+    """Hide the render bodies outside the camera's view, restore them on exit."""
+    hidden = hide_out_of_view(scene, camera)
     try:
         yield
     finally:
-        for body, v in zip(hidden, visibility, strict=True):
-            body.visibility = v
+        restore_visibility(hidden)
 
 
 def rgba_to_rgb(rgba: npt.NDArray[np.uint8] | npt.NDArray[np.float32]) -> npt.NDArray[np.uint8]:
@@ -195,6 +207,32 @@ def rgba_to_rgb(rgba: npt.NDArray[np.uint8] | npt.NDArray[np.float32]) -> npt.ND
     if rgba.dtype == np.uint8:
         return np.asarray(cv2.cvtColor(rgba, cv2.COLOR_RGBA2RGB), dtype=np.uint8)
     return np.ascontiguousarray((np.clip(rgba[:, :, :3], 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8))
+
+
+class RenderInFlight:
+    """A picture being rendered: `start` submits it, `finish` waits for it and returns it.
+
+    The renderer (lavapipe's threads) works while the caller goes on, e.g. with physics
+    steps: the picture is of the scene when `start` ran, as long as nothing updates the
+    render state (`scene.update_render`) before `finish`. The bodies hidden for the picture
+    stay hidden until then.
+    """
+
+    def __init__(
+        self, scene: sapien.Scene, camera: sapien.render.RenderCameraComponent, cull: bool = True
+    ) -> None:
+        scene.update_render()
+        self._camera = camera
+        self._hidden = hide_out_of_view(scene, camera) if cull else []
+        camera.take_picture()
+
+    def finish(self) -> npt.NDArray[np.uint8]:
+        """The RGB frame, (height, width, 3) uint8 (blocks until it is rendered)."""
+        try:
+            return rgba_to_rgb(self._camera.get_picture("Color"))
+        finally:
+            restore_visibility(self._hidden)
+            self._hidden = []
 
 
 def capture_rgb(
@@ -207,7 +245,4 @@ def capture_rgb(
         camera: The camera.
         cull: Hide the bodies out of view for the picture (same picture, faster).
     """
-    scene.update_render()
-    with culled_to_view(scene, camera) if cull else nullcontext():
-        camera.take_picture()
-    return rgba_to_rgb(camera.get_picture("Color"))
+    return RenderInFlight(scene, camera, cull).finish()

@@ -50,6 +50,7 @@ from sim.box_flip_world import BoxFlipWorld
 from sim.command_intake import CommandCheck, check_command
 from sim.errors import SimError
 from sim.ground_truth import ToolContact
+from sim.head_camera import PendingFrame
 from sim.viewer import SceneViewer
 from sim.world import World
 
@@ -68,6 +69,11 @@ class SimConfig:
         render: Mount and render the head camera (False: no `sim/image` output at all).
         shader: Camera shader, ``minimal`` (8-bit, fast) or ``default``.
         viewer: Open a SAPIEN viewer window (needs a display).
+        image_delay_ticks: A camera frame is published this many ticks after it is taken,
+            stamped when it was taken: the renderer works while the lockstep goes on (in
+            line, every frame held the whole system for the ~20 ms of a software render).
+            Below the frame period; the controller waits for vision results 100 ms old, so
+            nothing downstream sees a difference. 0 with the viewer (it renders every tick).
     """
 
     scenario: str
@@ -77,6 +83,7 @@ class SimConfig:
     render: bool = True
     shader: str = "minimal"
     viewer: bool = False
+    image_delay_ticks: int = 4
 
 
 @dataclass(frozen=True)
@@ -88,7 +95,7 @@ class SimState:
         rejected_commands: Commands rejected so far (bad names, length, values).
         clipped_ticks: Ticks whose command was clipped to the velocity limits.
         clipping: Whether the last tick's command was clipped (events mark the onset).
-        frames: Camera frames published (dropped ones included).
+        frames: Camera frames taken (dropped ones included).
         dropped_frames: Frames published as dropped.
     """
 
@@ -129,6 +136,13 @@ class SimComponent:
             raise ComponentError(
                 f"sim: camera period {camera.period_ns} ns is not a whole number of ticks"
             )
+        frame_ticks = camera.period_ns // self.period_ns
+        if not 0 <= config.image_delay_ticks < frame_ticks:
+            raise ComponentError(
+                f"sim: image_delay_ticks must be in [0, {frame_ticks}) (the frame period), "
+                f"got {config.image_delay_ticks}"
+            )
+        self.image_delay_ticks = 0 if config.viewer else config.image_delay_ticks
         outputs: dict[str, tuple[type, ...]] = {
             "sim/joint_state": (JointState,),
             "sim/ground_truth": (GroundTruth,),
@@ -160,6 +174,7 @@ class SimComponent:
         self.world: World | BoxFlipWorld | None = None
         self._viewer: SceneViewer | None = None
         self._world_tick = 0
+        self._pending: tuple[int, PendingFrame] | None = None  # (tick to publish it, frame)
         atexit.register(self.close)  # the live runner has no stop hook: delete the assets
 
     def initial_state(self, seed: int) -> SimState:
@@ -176,10 +191,14 @@ class SimComponent:
         if self.config.viewer:
             self._viewer = SceneViewer(self.world.scene)
         self._world_tick = 0
+        self._pending = None
         return SimState()
 
     def close(self) -> None:
         """Release the world (its scene and generated assets)."""
+        if self._pending is not None and self._pending[1].render is not None:
+            self._pending[1].render.finish()  # the scene must outlive a picture in flight
+        self._pending = None
         if self.world is not None:
             self.world.close()
         self.world, self._viewer = None, None
@@ -264,18 +283,29 @@ class SimComponent:
         outputs: list[Message],
         now_ns: int,
     ) -> tuple[SimState, list[Message]]:
-        """The camera frame when one is due, the viewer, the next tick."""
+        """The camera frame taken `image_delay_ticks` ago, a new one when due, the viewer,
+        the next tick."""
+        if self._pending is not None and self._pending[0] == state.tick:
+            outputs.append(self._published_frame(world, self._pending[1]))
+            self._pending = None
         if self.config.render and world.camera_due():
-            pixels = world.capture()
-            outputs.append(bus_messages.camera_image(world, pixels, now_ns))
+            frame = world.start_frame()
             state = replace(
                 state,
                 frames=state.frames + 1,
-                dropped_frames=state.dropped_frames + (pixels is None),
+                dropped_frames=state.dropped_frames + (frame.render is None),
             )
+            if self.image_delay_ticks == 0:
+                outputs.append(self._published_frame(world, frame))
+            else:
+                self._pending = (state.tick + self.image_delay_ticks, frame)
         if self._viewer is not None:
             self._viewer.tick()
         return replace(state, tick=state.tick + 1), outputs
+
+    @staticmethod
+    def _published_frame(world: World | BoxFlipWorld, frame: PendingFrame) -> CameraImage:
+        return bus_messages.camera_image(world, world.finish_frame(frame), frame.stamp_ns)
 
 
 def _account(state: SimState, check: CommandCheck, now_ns: int) -> tuple[SimState, list[Event]]:

@@ -173,17 +173,11 @@ class World(HeadCameraWorld):
         b = self._base
         return PlanarPose(b.x_m + dx, b.y_m + dy, wrap_angle(b.yaw_rad + dyaw))
 
-    def capture(self) -> npt.NDArray[np.uint8] | None:
-        """The head camera image with its faults (None when the frame is dropped)."""
-        index = self.frame_index()
-        if fault_lib.frame_dropped(self.scenario, self.seed, index):
-            return None
-        regions = [
+    def occlusion_regions(self) -> tuple[tuple[float, float, float, float], ...]:
+        """The regions the tag-occlusion faults cover now, pixels."""
+        return tuple(
             self._occlusion_region(o)
             for o in fault_lib.active_occlusions(self.scenario, self.time_ns * 1e-9)
-        ]
-        return fault_lib.apply_image_faults(
-            self.render_true(), self.scenario, self.seed, index, regions
         )
 
     def _occlusion_region(

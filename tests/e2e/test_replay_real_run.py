@@ -33,7 +33,9 @@ PROCESSES = tuple(load_graph(DEFAULT_GRAPH).names())
 # the base motion, the first servoed approach and the insertion (contacts included), not the
 # whole run, to keep this module within its time budget. Whole runs replay identically too
 # (`python -m orchestrator replay RUN.mcap --swap sim`).
-UNTIL_NS = {"sim": 20_000_000_000}
+# Up to 20.02 s: the frame taken at 20 s is published 4 ticks later (`image_delay_ticks`), by
+# the last replayed step.
+UNTIL_NS = {"sim": 20_020_000_000}
 
 
 def reduced_run(out: Path) -> Path:

@@ -205,7 +205,9 @@ def test_faults_at_tick_0_match_the_world(run: Run, component: SimComponent) -> 
 
 def test_one_image_per_camera_period_with_intrinsics(run: Run) -> None:
     images = run.of("sim/image", CameraImage)
-    assert [k for k, _ in images] == list(range(0, TICKS, 20))
+    taken = range(0, TICKS - 4, 20)  # published 4 ticks later (`image_delay_ticks`)
+    assert [k for k, _ in images] == [k + 4 for k in taken]
+    assert [m.header.stamp_ns for _, m in images] == [k * 5_000_000 for k in taken]
     fy = 0.5 * 120 / math.tan(math.radians(55.0) / 2)
     for _, m in images:
         assert not m.dropped and m.pixels is not None

@@ -26,13 +26,14 @@ from bus_schemas import (
     encode,
 )
 from components.runtime import InputBuffer, Stepper, build_component
+from components.runtime.contract import ComponentError
 from sim.component import SimComponent, SimConfig
 from sim.errors import SimError
 from sim.world import World
 
 pytestmark = pytest.mark.sim
 P = 5_000_000  # 200 Hz
-TICKS = 61  # three camera periods (20 ticks each) + tick 0
+TICKS = 65  # three camera periods (20 ticks each) + tick 0 + the last frame's 4-tick delay
 ARM_1, ARM_2 = 1, 2
 SPEED = 0.3  # rad/s on arm_1 for commands 0..19
 M = TypeVar("M", bound=Message)
@@ -140,9 +141,9 @@ def test_tick_k_waits_for_command_k_minus_1_and_consumes_only_it(run: Run) -> No
         assert [m.header.stamp_ns for m in run.inboxes[k]] == [(k - 1) * P]
 
 
-def test_tick_0_publishes_state_ground_truth_faults_and_image(run: Run) -> None:
+def test_tick_0_publishes_state_ground_truth_and_faults(run: Run) -> None:
     topics = [t for t, _ in run.outputs[0]]
-    assert topics == ["sim/joint_state", "sim/ground_truth", "sim/faults", "sim/image"]
+    assert topics == ["sim/joint_state", "sim/ground_truth", "sim/faults"]  # image: tick 4
     state, truth, faults = (m for _, m in run.outputs[0][:3])
     assert isinstance(state, JointState) and isinstance(truth, GroundTruth)
     assert isinstance(faults, SampledFaults) and not run.of("sim/faults", SampledFaults)[1:]
@@ -199,7 +200,9 @@ def test_commands_beyond_limits_are_clipped_and_reported(run: Run, component: Si
 
 def test_one_image_per_camera_period_and_dropped_frames_explicit(run: Run) -> None:
     images = run.of("sim/image", CameraImage)
-    assert [k for k, _ in images] == [0, 20, 40, 60]
+    # taken at ticks 0, 20, 40, 60 (their stamps), published 4 ticks later
+    assert [k for k, _ in images] == [4, 24, 44, 64]
+    assert [m.header.stamp_ns for _, m in images] == [k * P for k in (0, 20, 40, 60)]
     dropped = [m for _, m in images if m.dropped]
     kept = [m for _, m in images if not m.dropped]
     assert dropped and kept, "seed 11 with p = 0.4 should drop some of the 4 frames, not all"
@@ -212,6 +215,28 @@ def test_one_image_per_camera_period_and_dropped_frames_explicit(run: Run) -> No
     fy = 0.5 * 120 / math.tan(math.radians(45.0) / 2)
     assert (intr.fx_px, intr.cx_px, intr.cy_px) == pytest.approx((fy, 79.5, 59.5))
     assert run.state.frames == 4 and run.state.dropped_frames == len(dropped)
+
+
+def test_a_delayed_frame_is_the_picture_taken_in_line(run: Run, component: SimComponent) -> None:
+    """The renderer works while the ticks go on: what is published 4 ticks later is what an
+    in-line render of the frame's own instant gives, bit for bit."""
+    in_line = SimComponent(dataclasses.replace(component.config, image_delay_ticks=0))
+    try:
+        again = Run(in_line, seed=11)
+    finally:
+        in_line.close()
+    inline_images = again.of("sim/image", CameraImage)
+    assert [k for k, _ in inline_images] == [0, 20, 40, 60]
+    assert [encode(m) for _, m in inline_images] == [
+        encode(m) for _, m in run.of("sim/image", CameraImage)
+    ]
+    others = [[m for t, m in out if t != "sim/image"] for out in run.outputs]
+    assert others == [[m for t, m in out if t != "sim/image"] for out in again.outputs]
+
+
+def test_an_image_delay_of_a_frame_period_or_more_is_refused(component: SimComponent) -> None:
+    with pytest.raises(ComponentError, match=r"image_delay_ticks must be in \[0, 20\)"):
+        SimComponent(dataclasses.replace(component.config, image_delay_ticks=20))
 
 
 def test_every_output_decodes_to_itself(run: Run) -> None:

@@ -19,7 +19,7 @@ from orchestrator.launcher import free_port
 
 pytestmark = [pytest.mark.integration, pytest.mark.sim]
 P = 5_000_000
-LAST_TICK = 20
+LAST_TICK = 24  # frames taken at ticks 0 and 20 are published 4 ticks later
 ROOT = Path(__file__).resolve().parents[2]
 
 
