@@ -210,7 +210,7 @@ def rgba_to_rgb(rgba: npt.NDArray[np.uint8] | npt.NDArray[np.float32]) -> npt.ND
 
 
 class RenderInFlight:
-    """A picture being rendered: `start` submits it, `finish` waits for it and returns it.
+    """A picture being rendered: making one submits it, `finish` waits for it and returns it.
 
     The renderer (lavapipe's threads) works while the caller goes on, e.g. with physics
     steps: the picture is of the scene when `start` ran, as long as nothing updates the

@@ -18,7 +18,7 @@ from sim.faults import FaultSample
 Region = tuple[float, float, float, float]  # (u0, v0, u1, v1), pixels
 
 
-@dataclass
+@dataclass(frozen=True)
 class PendingFrame:
     """A camera frame taken at `stamp_ns` whose picture may still be rendering.
 

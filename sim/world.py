@@ -20,7 +20,7 @@ from sim.base import DiffDriveLimits, PlanarPose, clip_command, integrate_unicyc
 from sim.camera import mount_head_camera, set_camera_shader
 from sim.errors import SimError
 from sim.ground_truth import ToolContact, ToolContactReader, strongest_contacts
-from sim.head_camera import HeadCameraWorld
+from sim.head_camera import HeadCameraWorld, Region
 from sim.poses import from_sapien, planar_matrix
 from sim.robot import SimRobot
 from sim.scene import build_obstacles, build_part, create_scene
@@ -173,16 +173,14 @@ class World(HeadCameraWorld):
         b = self._base
         return PlanarPose(b.x_m + dx, b.y_m + dy, wrap_angle(b.yaw_rad + dyaw))
 
-    def occlusion_regions(self) -> tuple[tuple[float, float, float, float], ...]:
+    def occlusion_regions(self) -> tuple[Region, ...]:
         """The regions the tag-occlusion faults cover now, pixels."""
         return tuple(
             self._occlusion_region(o)
             for o in fault_lib.active_occlusions(self.scenario, self.time_ns * 1e-9)
         )
 
-    def _occlusion_region(
-        self, occlusion: fault_lib.TagOcclusion
-    ) -> tuple[float, float, float, float]:
+    def _occlusion_region(self, occlusion: fault_lib.TagOcclusion) -> Region:
         if occlusion.region_px is not None:
             return occlusion.region_px
         corners = self.project(self.tag_corners_world(int(occlusion.tag_id)))  # type: ignore[arg-type]
