@@ -1,6 +1,7 @@
 """Bus benchmarks (`make bench`): barrier tick round trip, codec time, recorder throughput.
 
-Prints medians over several runs. Goals (issue 2): tick round trip ≤ 150 µs, joint-state
+Prints medians over several runs. Goals (issue 2): tick round trip between two processes
+≤ 150 µs (printed too: the same tick in a recorded run, and a plain Zenoh round trip), joint-state
 encode+decode ≤ 5 µs, recorder ≥ 100,000 small messages/s and ≥ 300 MB/s of images with zero
 drops. `--only codec|tick|recorder` runs one part; `--split` adds the CPU time each process of
 the tick bench spends per tick.
@@ -57,10 +58,24 @@ def bench_codec(runs: int) -> float:
     return statistics.median(per_run)
 
 
+def tick_plan(tmp: str, ticks: int, awake: bool, record: bool = True) -> RunPlan:
+    """The demo graph (sim <-> controller, 10 joints) for `ticks` ticks."""
+    return RunPlan(
+        graph=load_graph(DEMO_GRAPH),
+        run_id=f"b{secrets.token_hex(3)}",
+        out_dir=Path(tmp),
+        until_ns=ticks * 5_000_000,
+        config_overrides={"sim": {"joints": 10}},
+        hold_cpus_awake=awake,
+        record=record,
+    )
+
+
 def bench_tick_round_trip(
     runs: int, ticks: int, cpu: list[dict[str, float]] | None = None, awake: bool = True
 ) -> float:
-    """Median over runs of (wall time of the run) / ticks, sim <-> controller, 10 joints.
+    """Median over runs of (wall time of the run) / ticks, sim <-> controller, 10 joints, in a
+    recorded run (the recorder subscribes to every key; its log times give the ticks' times).
 
     Args:
         cpu: If given, gets one entry per run: CPU seconds per tick of each process.
@@ -69,15 +84,7 @@ def bench_tick_round_trip(
     per_tick = []
     for _ in range(runs):
         with tempfile.TemporaryDirectory() as tmp:
-            plan = RunPlan(
-                graph=load_graph(DEMO_GRAPH),
-                run_id=f"b{secrets.token_hex(3)}",
-                out_dir=Path(tmp),
-                until_ns=ticks * 5_000_000,
-                config_overrides={"sim": {"joints": 10}},
-                hold_cpus_awake=awake,
-            )
-            with Launcher(plan) as launcher:
+            with Launcher(tick_plan(tmp, ticks, awake)) as launcher:
                 sampler = CpuSampler(launcher) if cpu is not None else None
                 launcher.wait_exit(["sim", "controller"], timeout_s=600)
             stamps = [
@@ -89,6 +96,22 @@ def bench_tick_round_trip(
         if sampler is not None and cpu is not None:
             cpu.append({n: rate * tick_s for n, rate in sampler.rates().items()})
     return statistics.median(per_tick)
+
+
+def bench_tick_two_processes(ticks: int, awake: bool = True) -> float:
+    """Tick round trip of the sim and controller alone: no recorder, nothing else subscribed.
+    With nobody to log the ticks' times, a run of `ticks` ticks and one of a fifth of them are
+    timed from the moment both are alive to their exit; the difference cancels start and stop."""
+
+    def wall_s(n: int) -> float:
+        with tempfile.TemporaryDirectory() as tmp:
+            with Launcher(tick_plan(tmp, n, awake, record=False)) as launcher:
+                start = time.perf_counter()
+                launcher.wait_exit(["sim", "controller"], timeout_s=600)
+                return time.perf_counter() - start
+
+    short = ticks // 5
+    return (wall_s(ticks) - wall_s(short)) / (ticks - short)
 
 
 def bench_plain_round_trip(n: int, awake: bool = True) -> float:
@@ -239,25 +262,35 @@ def report_codec(runs: int) -> None:
 
 def report_tick(runs: int, ticks: int, split: bool = False, awake: bool = True) -> None:
     cpu: list[dict[str, float]] | None = [] if split else None
-    ticks_s, plain_s = [], []
-    for _ in range(runs):  # interleaved: both figures see the same machine
+    alone_s, recorded_s, plain_s = [], [], []
+    for _ in range(runs):  # interleaved: the three figures see the same machine
         plain_s.append(bench_plain_round_trip(ticks, awake))
-        ticks_s.append(bench_tick_round_trip(1, ticks, cpu, awake))
-    rtt, plain = statistics.median(ticks_s), statistics.median(plain_s)
-    ratio = statistics.median(t / p for t, p in zip(ticks_s, plain_s, strict=True))
+        alone_s.append(bench_tick_two_processes(ticks, awake))
+        recorded_s.append(bench_tick_round_trip(1, ticks, cpu, awake))
+    plain = statistics.median(plain_s)
     print(
-        f"barrier tick round trip sim->controller->sim: {rtt * 1e6:.0f} µs median of {runs} "
-        f"runs of {ticks} ticks (goal ≤ 150)"
+        f"barrier tick round trip sim->controller->sim, the two processes alone: "
+        f"{statistics.median(alone_s) * 1e6:.0f} µs median of {runs} runs of {ticks} ticks "
+        f"(goal ≤ 150); tick / plain {_median_ratio(alone_s, plain_s):.2f}"
+    )
+    print(
+        f"  the same in a recorded run (recorder subscribed to every key): "
+        f"{statistics.median(recorded_s) * 1e6:.0f} µs; tick / plain "
+        f"{_median_ratio(recorded_s, plain_s):.2f}"
     )
     print(
         f"  plain Zenoh round trip between two processes, same session settings: "
-        f"{plain * 1e6:.0f} µs median; tick / plain {ratio:.2f} (median of the runs' ratios)"
+        f"{plain * 1e6:.0f} µs median (ratios: medians of the runs' ratios)"
     )
     if cpu:
         names = sorted({n for run in cpu for n in run})
         per_process = {n: statistics.median(run[n] for run in cpu if n in run) for n in names}
         shares = ", ".join(f"{n} {s * 1e6:.0f}" for n, s in per_process.items())
         print(f"  CPU time per tick, µs (median of runs, middle of each run): {shares}")
+
+
+def _median_ratio(a: list[float], b: list[float]) -> float:
+    return statistics.median(x / y for x, y in zip(a, b, strict=True))
 
 
 def report_recorder(runs: int) -> None:

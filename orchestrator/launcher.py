@@ -47,6 +47,7 @@ class RunPlan:
     config_overrides: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     until_ns: int | None = None
     hold_cpus_awake: bool = True  # see `cpu_latency.CpuWakeLatency`
+    record: bool = True  # False: no recorder (the bus bench's tick between two processes alone)
 
 
 class Launcher:
@@ -127,11 +128,15 @@ class Launcher:
             "--listen",
             "tcp/127.0.0.1:0",
             "--wait-for",
-            ",".join(["recorder", *self.plan.graph.names()]),
+            ",".join([*self._infrastructure(), *self.plan.graph.names()]),
         ]
         if self.plan.until_ns is not None:
             argv += ["--until-ns", str(self.plan.until_ns)]
         return argv
+
+    def _infrastructure(self) -> list[str]:
+        """The processes the launcher starts before the graph's."""
+        return ["recorder"] if self.plan.record else []
 
     def start(self) -> None:
         """Router, recorder, components; returns when every token is seen."""
@@ -148,6 +153,8 @@ class Launcher:
             self._cpus_awake.hold()
         self.bus = Bus(self.bus_config)
         self.bus.watch_alive(self._on_alive)
+        if not self.plan.record:
+            return
         argv = ["-m", "components.recorder", "--run-id", self.plan.run_id,
                 "--out", str(self.recording), "--connect", self.endpoint,
                 "--metadata", json.dumps(self.recording_metadata())]  # fmt: skip
@@ -174,7 +181,7 @@ class Launcher:
         with self._changed:
             self._stopping = True
         codes = self.processes.stop(self.plan.graph.names())
-        codes.update(self.processes.stop(["recorder"]))
+        codes.update(self.processes.stop(self._infrastructure()))
         if self.bus is not None:
             self.bus.close()
             self.bus = None

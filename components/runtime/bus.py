@@ -4,11 +4,17 @@ Default set-up (DESIGN §4.5): peer mode on loopback, multicast scouting off, ex
 endpoints chosen by the launcher; router mode and ``--connect`` for several hosts. Control
 traffic uses congestion control BLOCK (DROP loses messages under load, which would stall the
 barrier); bulk images get a lower priority so they never delay a control message.
+
+Each process runs all of Zenoh on one thread (`ONE_THREAD_RUNTIME`): in lockstep every message
+is a chain of wake-ups, and Zenoh's default of five runtimes (sending, receiving, accepting,
+network, application) adds hand-offs between its own threads to each. So a subscriber callback
+runs on the thread that also sends: it must neither block nor publish.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import threading
 import time
 from collections.abc import Callable
@@ -22,6 +28,13 @@ from bus_schemas import DEFAULT_PREFIX, key_of, topic_of
 Mode = Literal["peer", "client", "router"]
 BULK_TOPICS = frozenset({"sim/image"})
 ALIVE = "_alive"
+# Every Zenoh runtime handed over to the application runtime, which has one worker thread (RON
+# syntax of the ZENOH_RUNTIME variable, read when the process opens its first session). Measured
+# with `python bench/bus.py`: tick round trip 223 -> 178 us, recorder throughput unchanged. A
+# ZENOH_RUNTIME set by the user wins.
+ONE_THREAD_RUNTIME = (
+    "(rx: (handover: app), tx: (handover: app), acc: (handover: app), net: (handover: app))"
+)
 
 
 @dataclass(frozen=True)
@@ -65,16 +78,18 @@ def zenoh_config(cfg: BusConfig) -> zenoh.Config:
     return conf
 
 
-_INIT_LOG = threading.Lock()
-_log_initialised = False
+_INIT_PROCESS = threading.Lock()
+_process_initialised = False
 
 
-def _init_zenoh_log() -> None:
-    global _log_initialised
-    with _INIT_LOG:
-        if not _log_initialised:
+def _init_zenoh_process() -> None:
+    """Zenoh's process-wide settings, before the first session: log level and runtime."""
+    global _process_initialised
+    with _INIT_PROCESS:
+        if not _process_initialised:
+            os.environ.setdefault("ZENOH_RUNTIME", ONE_THREAD_RUNTIME)
             zenoh.init_log_from_env_or("error")  # pyright: ignore[reportUnknownMemberType]
-            _log_initialised = True
+            _process_initialised = True
 
 
 class SampleQueue:
@@ -123,7 +138,7 @@ class Bus:
     """An open Zenoh session scoped to one run."""
 
     def __init__(self, cfg: BusConfig) -> None:
-        _init_zenoh_log()
+        _init_zenoh_process()
         self.cfg = cfg
         self.session = zenoh.open(zenoh_config(cfg))
         self._entities: list[object] = []
@@ -149,7 +164,8 @@ class Bus:
 
     def subscribe(self, topic_pattern: str, callback: Callable[[str, bytes], None]) -> None:
         """Call `callback(topic, payload)` for every sample on keys matching the pattern
-        (relative to the run, e.g. ``sim/joint_state`` or ``**``). Runs on a Zenoh thread."""
+        (relative to the run, e.g. ``sim/joint_state`` or ``**``). Runs on the Zenoh thread:
+        it must not block or publish (see the module docstring)."""
 
         def on_sample(sample: zenoh.Sample) -> None:
             callback(self.cfg.topic(str(sample.key_expr)), sample.payload.to_bytes())

@@ -43,6 +43,17 @@ def test_two_components_exchange_under_the_barrier(tmp_path: Path) -> None:
     assert 0.8 < q[-1] < 0.9 and np.all(np.diff(q[::20]) > 0)
 
 
+def test_a_run_without_recorder_steps_the_two_components_alone(tmp_path: Path) -> None:
+    # what `bench/bus.py` times as the tick between two processes: nothing else subscribed.
+    # Both exit 0 only after their last tick (1 s), which the barrier lets run only once the
+    # other's messages of every tick before it have arrived.
+    with demo_launch(tmp_path, seconds=1.0, record=False) as launcher:
+        codes = launcher.wait_exit(["sim", "controller"], timeout_s=60)
+    assert codes == {"sim": 0, "controller": 0}
+    assert "recorder" not in launcher.processes.procs
+    assert not launcher.recording.exists()
+
+
 def _hog() -> subprocess.Popen[bytes]:
     return subprocess.Popen([sys.executable, "-c", "while True: pass"])
 
