@@ -21,7 +21,11 @@ configuration on both soles with the CoM at the support centroid (`BoxFlipProble
 
 Path samples are projected from the previous one with a slight null-space pull towards the
 start posture (`BoxFlipConfig.projector`), which keeps the continuation off the joint
-limits over the half turn (grasp samples, projected from random seeds, take no pull).
+limits over the half turn (grasp samples, projected from random seeds, take no pull). The
+half turn still ends with the wrist at its bound; the place, where the controller servoes the
+box on the table, keeps the arm and torso joints `BoxFlipConfig.servo_margin_rad` inside their
+limits (`BoxFlipProblem.servo_bounds`): the transfer down to the pre-placement tightens the
+bounds to those along its length, both pulling towards the joints' mid-range.
 
 The first route whose every edge is realised is the plan; each route that fails says why.
 Effort is bounded by sample counts, so a seed gives the same result on every machine.
@@ -158,13 +162,22 @@ def _line(
 def _carry(
     run: _Run, q: npt.NDArray[np.float64], gripper: str, handle: str, poses: list, long_way: bool
 ) -> list[npt.NDArray[np.float64]]:
-    """The held box through `poses` (piece by piece); one path per piece."""
+    """The held box through `poses` (piece by piece); one path per piece.
+
+    The last piece (the place, servoed) keeps the problem's servo bounds; the one before it
+    (down to the pre-placement) tightens the bounds to them along its length. Both pull
+    towards the servo posture (the servo joints mid-range), away from every limit.
+    """
     p = run.problem
     checker = p.checkers[f"held:{gripper}:{handle}"]
     out = []
+    last = len(poses) - 2
     for i in range(len(poses) - 1):
         bp = BoxPath.through(poses[i : i + 2], [long_way])
-        on_table = i in (0, len(poses) - 2)  # lift and place: the box touches the table
+        on_table = i in (0, last)  # lift and place: the box touches the table
+        bounds = p.servo_bounds if i == last else p.bounds
+        end_bounds = p.servo_bounds if i == last - 1 else None
+        posture = p.servo_posture if i >= last - 1 else None
 
         def guide(s: float, bp: BoxPath = bp, first: bool = i == 0) -> tuple:
             # the head follows the box all the way (switching the look-at on would jump); on
@@ -175,7 +188,10 @@ def _carry(
 
         steps = bp.steps(p.config.path_step_m, p.config.path_step_rad)
         mode = "approach" if on_table else "arm"
-        path = _leaf(follow_guide(p, q, guide, steps, checker, mode), f"box path piece {i}")
+        leaf = follow_guide(
+            p, q, guide, steps, checker, mode, bounds=bounds, end_bounds=end_bounds, posture=posture
+        )
+        path = _leaf(leaf, f"box path piece {i}")
         out.append(path)
         q = path[-1]
     return out

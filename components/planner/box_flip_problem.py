@@ -64,6 +64,20 @@ class BoxFlipConfig:
         min_support_margin_m: Balance margin every configuration must keep.
         joint_margin_rad: The planned joints keep this far inside their limits (the cubic
             between two path samples may bulge a little past a joint riding its bound).
+        servo_margin_rad: On the place (pre-placement to placement) the `servo_joints` keep
+            this far inside their limits, so that the visual servo has room to correct the
+            box's slip in the gripper (the half turn otherwise ends with the wrist at its
+            bound). The transfer down to the pre-placement brings them in gradually (its bounds
+            move from the joint margin's to these over its length: the arm reconfigures
+            around the held box, no jump), both pulled towards the joints' mid-range. Not the
+            slip's worst case (10° = 0.175 rad): here the wrist at its lower bound holds the
+            forearm highest above the table, and each 0.01 rad of wrist room costs ~0.35 mm of
+            forearm-table clearance (planned: 16.6 mm at the bound, 13.5 at 0.1, 10.2 at 0.175)
+            that the place servo needs as much: a slip that tilts the box makes it lower the
+            forearm (seed 5's slip takes 11-16 mm of it, seed 3's more than any wrist angle
+            leaves).
+        servo_joints: Name prefixes of the joints that keep `servo_margin_rad` on the place
+            (those the servo turns and moves the held box with).
         look_at: Keep the box centre on the head camera's optical axis on approach, lift,
             transfer and place edges (while held, all the way: switching it on before the
             place would make the head jump).
@@ -79,7 +93,8 @@ class BoxFlipConfig:
         collision: Security margins.
         projector: Newton projector settings. Path samples, each projected from the
             previous one, take its slight null-space pull towards the start posture (it
-            keeps the continuation off the joint limits); grasp samples take none. The
+            keeps the continuation off the joint limits; on the place and the transfer down
+            to it, towards `BoxFlipProblem.servo_posture`); grasp samples take none. The
             damping is small, or the Newton steps stall near the arm's singularities.
     """
 
@@ -96,6 +111,8 @@ class BoxFlipConfig:
     max_joint_jump_rad: float = 0.08
     min_support_margin_m: float = 0.03
     joint_margin_rad: float = 0.005
+    servo_margin_rad: float = 0.1
+    servo_joints: tuple[str, ...] = ("arm", "torso")
     look_at: bool = True
     look_out_of_handle_m: float = 0.04
     return_home: bool = True
@@ -134,7 +151,10 @@ class BoxFlipProblem:
         contacts: Sole rectangles (support margin).
         camera_frame_id: Head camera optical frame.
         q_start: (nq,) start: half_sitting with the scenario's home posture.
-        bounds: Joint position limits.
+        bounds: Joint position limits (`BoxFlipConfig.joint_margin_rad` inside the robot's).
+        servo_bounds: Tighter ones for the place (`BoxFlipConfig.servo_margin_rad`).
+        servo_posture: (nq,) `q_start` with the servo joints in the middle of their ranges:
+            where the null-space pull goes on the place and the transfer down to it.
         moving_v: Velocity indices the projections move: all but the fingers' gripper joints
             and the hip yaws (which, left free, let the minimum-norm steps cross the thighs).
         legs_v: Root and leg velocity indices (balance-only projections of free motions).
@@ -156,6 +176,8 @@ class BoxFlipProblem:
     camera_frame_id: int
     q_start: npt.NDArray[np.float64]
     bounds: JointBounds
+    servo_bounds: JointBounds
+    servo_posture: npt.NDArray[np.float64]
     moving_v: npt.NDArray[np.int64]
     legs_v: npt.NDArray[np.int64]
     v_max: npt.NDArray[np.float64]
@@ -206,10 +228,24 @@ def _velocity_indices(model: pin.Model, prefixes: tuple[str, ...]) -> list[int]:
     ]
 
 
-def _inside(bounds: JointBounds, fixed: set[int], margin_rad: float) -> JointBounds:
-    """`bounds` moved inwards by `margin_rad`, except for the joints that never move."""
+def _inside(
+    bounds: JointBounds, fixed: set[int], margin_rad: float, servo: set[int], servo_rad: float
+) -> tuple[JointBounds, JointBounds]:
+    """`bounds` moved inwards by `margin_rad` except for the joints that never move, and the
+    same with the `servo` joints `servo_rad` inside."""
     margin = np.array([0.0 if v in fixed else margin_rad for v in bounds.v_index.tolist()])
-    return bounds._replace(lower=bounds.lower + margin, upper=bounds.upper - margin)
+    tighter = np.where(np.isin(bounds.v_index, list(servo)), np.maximum(margin, servo_rad), margin)
+    return bounds.inside(margin), bounds.inside(tighter)
+
+
+def _middle(
+    q: npt.NDArray[np.float64], limits: JointBounds, joints: set[int]
+) -> npt.NDArray[np.float64]:
+    """`q` with the `joints` (velocity indices) in the middle of their ranges."""
+    out = q.copy()
+    pick = np.isin(limits.v_index, list(joints))
+    out[limits.q_index[pick]] = 0.5 * (limits.lower[pick] + limits.upper[pick])
+    return out
 
 
 def build_box_flip_problem(
@@ -240,6 +276,11 @@ def build_box_flip_problem(
     v_max[:3], v_max[3:6] = config.root_speed
     legs = _velocity_indices(model, ("leg",))
     fixed = set(_velocity_indices(model, ("gripper", "leg_left_1", "leg_right_1")))
+    servo = set(_velocity_indices(model, config.servo_joints)) - fixed
+    limits = JointBounds.from_model(model)
+    bounds, servo_bounds = _inside(
+        limits, fixed, config.joint_margin_rad, servo, config.servo_margin_rad
+    )
     return BoxFlipProblem(
         robot=robot,
         model=model,
@@ -253,7 +294,9 @@ def build_box_flip_problem(
         contacts=contacts,
         camera_frame_id=robot.frame_id(scenario.camera.frame),
         q_start=q_start,
-        bounds=_inside(JointBounds.from_model(model), fixed, config.joint_margin_rad),
+        bounds=bounds,
+        servo_bounds=servo_bounds,
+        servo_posture=_middle(q_start, limits, servo),
         moving_v=np.array([i for i in range(model.nv) if i not in fixed], dtype=np.int64),
         legs_v=np.array([*range(6), *legs], dtype=np.int64),
         v_max=v_max,

@@ -7,7 +7,8 @@ Newton steps are small, so the path stays on one branch), and the result is chec
 
 * converged (the leaf's and the guide's constraints hold to the projector's tolerance),
 * no joint moved by more than `max_joint_jump_rad` from the previous sample,
-* inside the joint limits (the projector clips) and balanced with the required margin,
+* inside the joint limits (the projector clips; a guide may tighten them along its length,
+  see `follow_guide`) and balanced with the required margin,
 * collision-free for the checker and mode of the edge.
 
 The first failing sample ends the motion with the reason, so a caller can try another
@@ -27,7 +28,7 @@ from components.planner.box_flip_problem import BoxFlipProblem
 from components.planner.collision import CollisionChecker, Mode
 from components.planner.constraints.balance import support_margin
 from components.planner.constraints.constraint_set import Constraint, ConstraintSet
-from components.planner.projector import project
+from components.planner.projector import JointBounds, project
 
 Guide = Callable[[float], Sequence[Constraint]]  # s in [0, 1] -> the guide's constraints
 
@@ -73,6 +74,10 @@ def follow_guide(
     checker: CollisionChecker,
     mode: Mode,
     active_v: npt.NDArray[np.int64] | None = None,
+    *,
+    bounds: JointBounds | None = None,
+    end_bounds: JointBounds | None = None,
+    posture: npt.NDArray[np.float64] | None = None,
 ) -> LeafPath:
     """Project ``guide(k / steps)`` for k = 1..steps, each from the previous sample.
 
@@ -84,14 +89,22 @@ def follow_guide(
         checker: Collision checker of the edge's box place.
         mode: Checker mode of the edge.
         active_v: Degrees of freedom that move (default: every joint but the fingers).
+        bounds: Joint limits of the samples (default: the problem's).
+        end_bounds: When given, the limits move from `bounds` at s = 0 to these at s = 1
+            (tighter ones: the joints outside them come in a little per sample, the others
+            taking up the guide, so the motion ends inside them without a jump).
+        posture: (nq,) the null-space pull's target (default: the problem's start posture).
     """
     active = problem.moving_v if active_v is None else active_v
+    start = problem.bounds if bounds is None else bounds
+    target = problem.q_start if posture is None else posture
     cs = ConstraintSet(problem.model, problem.balance)
     path, q = [q0], q0
     for k in range(1, steps + 1):
         s = k / steps
         cs.constraints = (*problem.balance, *guide(s))
-        result = project(cs, q, active, problem.bounds, problem.config.projector, problem.q_start)
+        limits = start if end_bounds is None else start.towards(end_bounds, s)
+        result = project(cs, q, active, limits, problem.config.projector, target)
         if not result.converged:
             return LeafPath(None, "not_converged", s)
         reason = check_sample(problem, q, result.q, checker, mode)

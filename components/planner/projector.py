@@ -86,10 +86,20 @@ class JointBounds(NamedTuple):
         self, margin_rad: float, margin_m: float, prismatic: npt.NDArray[np.bool_]
     ) -> JointBounds:
         """The same bounds moved inwards by a margin (never past the middle of the range)."""
-        margin = np.where(prismatic, margin_m, margin_rad)
+        return self.inside(np.where(prismatic, margin_m, margin_rad))
+
+    def inside(self, margin: npt.NDArray[np.float64]) -> JointBounds:
+        """The same bounds moved inwards by a (k,) margin per joint, each at most 45 % of its
+        half range (so never past the middle of the range)."""
         half = 0.5 * (self.upper - self.lower)
         margin = np.minimum(margin, 0.45 * half)
         return JointBounds(self.q_index, self.v_index, self.lower + margin, self.upper - margin)
+
+    def towards(self, other: JointBounds, s: float) -> JointBounds:
+        """The bounds a fraction `s` ∈ [0, 1] of the way to `other`'s (same joints)."""
+        lower = (1.0 - s) * self.lower + s * other.lower
+        upper = (1.0 - s) * self.upper + s * other.upper
+        return JointBounds(self.q_index, self.v_index, lower, upper)
 
     def clip(self, q: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         q = q.copy()

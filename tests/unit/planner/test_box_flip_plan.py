@@ -156,6 +156,35 @@ def test_the_gripper_holds_the_box_from_its_start_to_its_goal(flip: Flip) -> Non
         previous = T_box
 
 
+def test_the_place_keeps_servo_room_in_every_arm_and_torso_joint(flip: Flip) -> None:
+    """Where the controller servoes the box on the table (the place part, from the
+    pre-placement on) the arm and torso joints keep `servo_margin_rad` (at least 0.1 rad) from
+    the robot's limits: the half turn ends with the wrist at its bound, from where the servo
+    could not turn the slipped box back. The transfer down to the pre-placement brings them
+    there without a jump (the module's first test checks every sample's continuity)."""
+    p, plan, m = flip.problem, flip.plan, flip.problem.model
+    margin = p.config.servo_margin_rad
+    assert margin >= 0.1
+    limits = JointBounds.from_model(m)  # the robot's
+    names = {m.joints[j].idx_q: m.names[j] for j in range(2, m.njoints)}
+    servo = limits.q_index[[names[int(i)].startswith(("arm", "torso")) for i in limits.q_index]]
+    lower, upper = m.lowerPositionLimit[servo], m.upperPositionLimit[servo]
+    wrists = [k for k, i in enumerate(servo) if names[int(i)].endswith("_7_joint")]
+
+    def room(t: float) -> npt.NDArray[np.float64]:
+        q = plan.trajectory.evaluate(m, t).q[servo]
+        return np.minimum(q - lower, upper - q)
+
+    (place,) = [part for part in plan.parts if part.kind == "place"]
+    times = np.arange(place.t_start_s, place.t_end_s + 1e-9, DT_S)
+    worst = min(float(room(float(t)).min()) for t in [*times, place.t_end_s])
+    assert worst >= margin - 1e-6, f"{worst:.4f} rad of room on the place"
+    # the turn leaves a wrist at its bound; the pre-placement has it back inside
+    down = next(part for part in plan.parts[::-1] if part.kind == "transfer")
+    assert float(room(down.t_start_s)[wrists].min()) < 0.01
+    assert float(room(down.t_end_s).min()) >= margin - 1e-6
+
+
 def test_the_same_seed_gives_the_same_plan(flip: Flip) -> None:
     again = search_box_flip(flip.problem, SEED).result
     assert isinstance(again, PlannedPath)
