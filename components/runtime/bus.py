@@ -30,8 +30,8 @@ BULK_TOPICS = frozenset({"sim/image"})
 ALIVE = "_alive"
 # Every Zenoh runtime handed over to the application runtime, which has one worker thread (RON
 # syntax of the ZENOH_RUNTIME variable, read when the process opens its first session). Measured
-# with `python bench/bus.py`: tick round trip 223 -> 178 us, recorder throughput unchanged. A
-# ZENOH_RUNTIME set by the user wins.
+# with `python bench/bus.py`, old and new interleaved: the tick of a recorded run 218 -> 168 us,
+# recorder throughput unchanged. A ZENOH_RUNTIME set by the user wins.
 ONE_THREAD_RUNTIME = (
     "(rx: (handover: app), tx: (handover: app), acc: (handover: app), net: (handover: app))"
 )
