@@ -4,7 +4,9 @@ Modes: init (no plan yet), one mode per phase of the current part, done, failed,
 approach parts the FSM first holds the reference at the pre-grasp (``align``) until the
 measured error is below the threshold, then follows the part (``advance``), then holds at its
 end (``settle``) until the error is small again. A timeout while aligning or settling makes it
-``retreat`` along the part and retry once; a second timeout fails the run.
+``retreat`` along the part and retry once; a second timeout fails the run. A support task
+(a humanoid's sole) whose height error grows past a bound fails the run at once, in any mode:
+the robot is coming off its feet, and going on (or retreating) would make it fall.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ class Event(enum.Enum):
     TIMEOUT = "measured error did not converge in time"
     BACK_AT_START = "retreated to the start of the part"
     RUN_TIMEOUT = "run took longer than allowed"
+    SUPPORT_LOST = "a sole is leaving the floor"
     ABORT = "aborted"
 
 
@@ -70,7 +73,7 @@ def next_target(mode: Mode, event: Event) -> Target | None:
         return None
     if event is Event.ABORT:
         return Target.ABORTED
-    if event is Event.RUN_TIMEOUT:
+    if event in (Event.RUN_TIMEOUT, Event.SUPPORT_LOST):
         return Target.FAILED
     return TRANSITIONS.get((mode, event))
 
@@ -100,6 +103,12 @@ class FsmConfig:
     max_retries: Retreat-and-retry attempts per part.
     max_run_s: Simulation-time bound of the whole run.
     open_loop: No measured task: approach parts are followed like any other part.
+    support_tasks: Names of the tasks that hold the robot on the floor (a humanoid's soles;
+        none for a wheeled base).
+    max_support_lift_m: A support task's height error (the z of its linear error) beyond this
+        fails the run: the sole is leaving the floor. (Measured over the box flip's seeds 0-9:
+        at most 1.3 mm in a successful run, while the soles slide up to 14 mm; seed 3, leaning
+        on the table through its forearm, lifts a foot at 4 mm/s and falls when it retreats.)
     """
 
     period_ns: int = 5_000_000
@@ -110,6 +119,8 @@ class FsmConfig:
     max_retries: int = 1
     max_run_s: float = 600.0
     open_loop: bool = False
+    support_tasks: tuple[str, ...] = ()
+    max_support_lift_m: float = 0.005
 
 
 @dataclass(frozen=True)

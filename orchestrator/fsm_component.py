@@ -65,6 +65,8 @@ class FsmComponentState:
 
 
 GRASP_CONVERGENCE = 1.0 / 3.0  # box flip: converged within this fraction of the clearance
+# The controller's sole tasks ("foot_" + `synthesis.HumanoidFrames.feet`): a box flip's support
+HUMANOID_SUPPORT_TASKS = ("foot_left_sole_link", "foot_right_sole_link")
 
 
 class FsmComponent:
@@ -83,7 +85,11 @@ class FsmComponent:
             # to a third of the tightest clearance rather than the bit's 1 mm.
             clearance = min(h.clearance_m for h in scenario.task.box.handles)
             threshold = max(self.fsm_config.linear_threshold_m, clearance * GRASP_CONVERGENCE)
-            self.fsm_config = replace(self.fsm_config, linear_threshold_m=threshold)
+            self.fsm_config = replace(
+                self.fsm_config,
+                linear_threshold_m=threshold,
+                support_tasks=self.fsm_config.support_tasks or HUMANOID_SUPPORT_TASKS,
+            )
         self.spec = ComponentSpec(
             name="fsm",
             inputs={
@@ -141,6 +147,8 @@ class FsmComponent:
             return state, None
         if now_ns * 1e-9 > self.fsm_config.max_run_s:
             return state, Event.RUN_TIMEOUT
+        if _support_lift(inbox, self.fsm_config.support_tasks) > self.fsm_config.max_support_lift_m:
+            return state, Event.SUPPORT_LOST
         fsm, event = detect_event(state.fsm, state.parts, _measured_error(inbox), self.fsm_config)
         return replace(state, fsm=fsm), event
 
@@ -160,12 +168,27 @@ class FsmComponent:
         ]  # fmt: skip
 
 
+def _latest_errors(inbox: Sequence[Message]) -> TaskErrors | None:
+    errors = [m for m in inbox if isinstance(m, TaskErrors)]
+    return errors[-1] if errors else None
+
+
+def _support_lift(inbox: Sequence[Message], support_tasks: tuple[str, ...]) -> float:
+    """The largest height error (z of the linear error) of the support tasks in the latest
+    TaskErrors (0: none)."""
+    latest = _latest_errors(inbox)
+    if latest is None or not support_tasks:
+        return 0.0
+    lifts = [abs(t.error[2]) for t in latest.tasks if t.name in support_tasks and len(t.error) > 2]
+    return max(lifts, default=0.0)
+
+
 def _measured_error(inbox: Sequence[Message]) -> ErrorNorms | None:
     """The worst measured task error of the latest TaskErrors, or None without one."""
-    errors = [m for m in inbox if isinstance(m, TaskErrors)]
-    if not errors:
+    latest = _latest_errors(inbox)
+    if latest is None:
         return None
-    measured = [t for t in errors[-1].tasks if t.measured]
+    measured = [t for t in latest.tasks if t.measured]
     if not measured:
         return None
     return ErrorNorms(max(t.linear_norm for t in measured), max(t.angular_norm for t in measured))
