@@ -23,6 +23,7 @@ from bus_schemas import (
     SegmentActivation,
     TaskErrors,
 )
+from components.controller.synthesis import HumanoidFrames
 from components.runtime.contract import ComponentSpec, InputSpec, stamp
 from components.scenario.for_component import scenario_for
 from components.scenario.task import BoxFlipTask
@@ -65,8 +66,8 @@ class FsmComponentState:
 
 
 GRASP_CONVERGENCE = 1.0 / 3.0  # box flip: converged within this fraction of the clearance
-# The controller's sole tasks ("foot_" + `synthesis.HumanoidFrames.feet`): a box flip's support
-HUMANOID_SUPPORT_TASKS = ("foot_left_sole_link", "foot_right_sole_link")
+# The controller's sole tasks: a box flip's support
+HUMANOID_SUPPORT_TASKS = tuple(name for name, _ in HumanoidFrames().sole_tasks)
 
 
 class FsmComponent:

@@ -235,8 +235,9 @@ class ControllerComponent:
         if running and (support is None or support.plan_generation != state.plan_generation):
             assert activation is not None and state.trajectory is not None
             q_ref = state.trajectory.evaluate(self.robot.model, activation.t_plan_s).q
-            sole_tasks = tuple((f"foot_{f}", f) for f in self.humanoid.feet)
-            new = take_support(self.robot, sole_tasks, q, q_ref, state.plan_generation)
+            new = take_support(
+                self.robot, self.humanoid.sole_tasks, q, q_ref, state.plan_generation
+            )
             old = None if support is None else support.anchor
             history = tuple(  # the configurations of the delay compensation, in the new world
                 StampedConfiguration(

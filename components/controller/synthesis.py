@@ -105,6 +105,11 @@ class HumanoidFrames:
     com_axes: tuple[int, ...] = (0, 1, 2)
     sole_gains: tuple[float, float, float, float, float, float] = (0.0, 0.0, 0.0, 2.0, 2.0, 2.0)
 
+    @property
+    def sole_tasks(self) -> tuple[tuple[str, str], ...]:
+        """(task name, sole frame) of each foot; the FSM watches these names' errors."""
+        return tuple((f"foot_{frame}", frame) for frame in self.feet)
+
 
 def build_controller(
     robot: RobotModel,
@@ -185,12 +190,12 @@ def _system_tasks(
         feet = tuple(
             FramePoseTask(
                 robot,
-                f"foot_{name}",
-                name,
+                task_name,
+                frame,
                 row_gains=humanoid.sole_gains,
                 model_pass=model_pass,
             )
-            for name in humanoid.feet
+            for task_name, frame in humanoid.sole_tasks
         )
         return (*feet, ComTask(robot, axes=humanoid.com_axes, gain=gains.system))
     return ()
