@@ -1,20 +1,24 @@
 """The box-flip search: routes of the constraint graph tried in order, each edge realised.
 
-For a one-hand route (gripper g on handle h) the edges are realised as follows, every
-configuration on both soles with the CoM at the support centroid (`BoxFlipProblem.balance`):
+A route is one hold (one hand: gripper g on handle h carries the box from its start
+placement to the goal) or two (regrasp: one hand carries it to an intermediate placement,
+sampled between the two in the orientation of one of them, `BoxFlipConfig.regrasp_between`,
+and lets go; the other hand takes it from there to the goal). A hold from placement P to Q is
+realised as follows, every configuration on both soles with the CoM at the support centroid
+(`BoxFlipProblem.balance`):
 
 * grasp: seeds (g's arm and the torso drawn in their limits) projected onto the grasp of h
-  at the box's start placement, with the head looking just out of h (box and gripper tags
-  in view, `box_guides.approach_look_point`), until one is collision-free
-  (`BoxFlipConfig.grasp_samples`);
+  at P, with the head looking just out of h (box and gripper tags in view,
+  `box_guides.approach_look_point`), until one is collision-free (`BoxFlipConfig.grasp_samples`);
 * ``approach`` / ``retreat``: the gripper on the straight line along h's approach axis,
   projected sample by sample (`leaf_path.follow_guide`), the head looking where the grasp
-  does (the retreat from the goal: at the box centre, where the place left it);
+  does (the retreat from Q: at the box centre, where the place left it);
 * ``lift``, ``transfer``, ``place``: the box on a sampled path (up by the lift height, up to
   a sampled height with a sampled shift towards the robot, half a turn about the world axis
-  that takes the start placement to the goal in a sampled direction, down above the goal,
-  down onto it), the gripper following it and the head keeping the box in view (its gaze
-  sliding to the box centre during the lift);
+  that takes P's orientation to Q's in a sampled direction, down above Q, down onto it; when
+  P and Q have the same orientation, up, over their middle and down), the gripper following
+  it and the head keeping the box in view (its gaze sliding to the box centre during the
+  lift);
 * ``transit``: straight joint motions with the root and legs re-projected onto balance;
   when that sweeps the hand through the table, the hand first backs away from it along a
   line (`BoxFlipConfig.home_vias`).
@@ -28,7 +32,9 @@ limits (`BoxFlipProblem.servo_bounds`): the transfer down to the pre-placement t
 bounds to those along its length, both pulling towards the joints' mid-range.
 
 The first route whose every edge is realised is the plan; each route that fails says why.
-Effort is bounded by sample counts, so a seed gives the same result on every machine.
+Two-hand routes (both hands holding the box at once: a closed kinematic chain) are not
+realised: they fail at once, saying so. Effort is bounded by sample counts, so a seed gives
+the same result on every machine.
 """
 
 from __future__ import annotations
@@ -41,7 +47,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from components.planner.box_flip_problem import BoxFlipProblem
-from components.planner.box_flip_routes import Route, box_flip_routes
+from components.planner.box_flip_routes import Hold, Route, box_flip_routes
 from components.planner.box_guides import (
     BoxPath,
     along_local_z,
@@ -52,6 +58,7 @@ from components.planner.box_guides import (
     slid,
     translated,
 )
+from components.planner.collision import CollisionChecker
 from components.planner.constraint_graph import Edge
 from components.planner.constraints.constraint_set import ConstraintSet
 from components.planner.dense_timing import time_dense_path
@@ -60,6 +67,8 @@ from components.planner.projector import project
 from components.planner.result import PlanFailure, PlannedPath, PlanPart, PlanResult, PlanStats
 from components.planner.time_param import Knots
 from components.trajectory import Trajectory
+
+REGRASP_PLACEMENT = "regrasp"  # the name of a regrasp's intermediate placement
 
 
 class RouteAttempt(NamedTuple):
@@ -71,10 +80,13 @@ class RouteAttempt(NamedTuple):
 
 
 class BoxFlipSearch(NamedTuple):
-    """The plan (or the failure of the last route) and every route tried, in order."""
+    """The plan (or the failure of the last route), every route tried, in order, and the
+    placements the plan puts the box at, in order (start, a regrasp's intermediate one, goal;
+    empty without a plan)."""
 
     result: PlanResult
     attempts: tuple[RouteAttempt, ...]
+    placements: tuple[npt.NDArray[np.float64], ...] = ()
 
 
 class _Failed(Exception):
@@ -85,10 +97,42 @@ class _Failed(Exception):
 
 @dataclass
 class _Run:
+    """One route's attempt: its random draws, its paths so far, and the placements (with
+    their checkers) it adds to the problem's."""
+
     problem: BoxFlipProblem
     rng: np.random.Generator
     paths: list[tuple[Edge, npt.NDArray[np.float64]]] = field(default_factory=list)
     samples: int = 0
+    placements: dict[str, npt.NDArray[np.float64]] = field(default_factory=dict)
+    table_checkers: dict[str, CollisionChecker] = field(default_factory=dict)
+    checks: int = 0  # of the table checkers of placements replaced since
+
+    def placement(self, name: str) -> npt.NDArray[np.float64]:
+        """`T_world_box` of a placement: the problem's or one this run added."""
+        return self.placements[name] if name in self.placements else self.problem.placements[name]
+
+    def table_checker(self, placement: str, transit: bool = False) -> CollisionChecker:
+        """The checker of the box lying at `placement` (`transit`: of free motions)."""
+        key = f"{'transit' if transit else 'on_table'}:{placement}"
+        if key in self.table_checkers:
+            return self.table_checkers[key]
+        return self.problem.checkers[key]
+
+    def put_box(self, name: str, T_world_box: npt.NDArray[np.float64]) -> None:
+        """Add (or move) the placement `name`, with its checkers."""
+        for transit in (False, True):
+            key = f"{'transit' if transit else 'on_table'}:{name}"
+            if key in self.table_checkers:
+                self.checks += self.table_checkers[key].checks
+            self.table_checkers[key] = self.problem.placement_checkers.at(T_world_box, transit)
+        self.placements[name] = T_world_box
+
+    def all_checks(self) -> int:
+        return self.checks + sum(c.checks for c in self.table_checkers.values())
+
+
+Grasped = tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]  # grasp, line to pre-grasp
 
 
 def _in_world(
@@ -104,13 +148,11 @@ def _leaf(out: LeafPath, what: str) -> npt.NDArray[np.float64]:
     return out.path
 
 
-def _sample_grasp(
-    run: _Run, gripper: str, handle: str
-) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """A balanced grasp at the start placement and its line back to the pre-grasp."""
+def _sample_grasp(run: _Run, gripper: str, handle: str, placement: str) -> Grasped:
+    """A balanced grasp of the box lying at `placement` and its line back to the pre-grasp."""
     p = run.problem
     m = p.model
-    T0 = p.placements["start"]
+    T0 = run.placement(placement)
     moving = [
         m.joints[j].idx_q
         for j in range(2, m.njoints)
@@ -121,7 +163,7 @@ def _sample_grasp(
     if p.config.look_at:
         cons.append(look_at_point(p, _in_world(T0, approach_look_point(p, handle))))
     cs = ConstraintSet(m, tuple(cons))
-    checker = p.checkers["on_table:start"]
+    checker = run.table_checker(placement)
     for _ in range(p.config.grasp_samples):
         run.samples += 1
         q = p.q_start.copy()
@@ -129,33 +171,39 @@ def _sample_grasp(
         out = project(cs, q, p.moving_v, p.bounds, p.config.projector)
         if out.converged and checker.is_valid(out.q, "approach"):
             try:
-                return out.q, _line(run, out.q, gripper, handle, "start")
+                return out.q, _line(run, out.q, gripper, handle, placement, arriving=True)
             except _Failed:
                 continue
     raise _Failed(
-        f"grasp: no collision-free balanced grasp and approach in {p.config.grasp_samples} samples"
+        f"grasp at {placement}: no collision-free balanced grasp and approach in "
+        f"{p.config.grasp_samples} samples"
     )
 
 
 def _line(
-    run: _Run, q: npt.NDArray[np.float64], gripper: str, handle: str, placement: str
+    run: _Run,
+    q: npt.NDArray[np.float64],
+    gripper: str,
+    handle: str,
+    placement: str,
+    *,
+    arriving: bool,
 ) -> npt.NDArray[np.float64]:
     """From the grasp at `placement` back to the pre-grasp (the retreat direction). The head
-    looks where the approach does at the start, at the box centre (where the place left it)
-    at the goal."""
+    looks where the approach does when the hand is `arriving` (the line is then reversed),
+    else at the box centre (where the place left it)."""
     p = run.problem
-    T_box = p.placements[placement]
+    T_box = run.placement(placement)
     T_h = T_box @ p.T_box_handle[handle]
     d = p.config.pregrasp_distance_m
-    p_box = approach_look_point(p, handle) if placement == "start" else np.zeros(3)
-    p_look = _in_world(T_box, p_box)
+    p_look = _in_world(T_box, approach_look_point(p, handle) if arriving else np.zeros(3))
 
     def guide(s: float) -> tuple:
         look = (look_at_point(p, p_look),) if p.config.look_at else ()
         return (hand_at(p, gripper, along_local_z(T_h, -d * s)), *look)
 
     steps = max(1, int(np.ceil(d / p.config.path_step_m)))
-    checker = p.checkers[f"on_table:{placement}"]
+    checker = run.table_checker(placement)
     return _leaf(follow_guide(p, q, guide, steps, checker, "approach"), f"retreat from {placement}")
 
 
@@ -197,10 +245,15 @@ def _carry(
     return out
 
 
-def _box_poses(run: _Run) -> tuple[list[npt.NDArray[np.float64]], bool]:
-    p, cfg = run.problem, run.problem.config
-    T0, TG = p.placements["start"], p.placements["goal"]
+def _box_poses(run: _Run, frm: str, to: str) -> tuple[list[npt.NDArray[np.float64]], bool]:
+    """A sampled box path from placement `frm` to `to` and its turn direction: up off the
+    table, over (turning over high above `frm` when the two differ in orientation), down."""
+    cfg = run.problem.config
+    T0, TG = run.placement(frm), run.placement(to)
     up = np.array([0.0, 0.0, cfg.lift_height_m])
+    if _angle(T0, TG) < 1e-6:  # a plain carry: over the middle, twice the lift height up
+        over = translated(slid(T0, TG, 0.5), 2.0 * up)
+        return [T0, translated(T0, up), over, translated(TG, up), TG], False
     height = run.rng.uniform(*cfg.flip_height_m)
     shift = run.rng.uniform(*cfg.flip_shift_m)
     A = translated(T0, (shift, 0.0, height))
@@ -209,18 +262,26 @@ def _box_poses(run: _Run) -> tuple[list[npt.NDArray[np.float64]], bool]:
     return [T0, translated(T0, up), A, B, translated(TG, up), TG], bool(run.rng.integers(2))
 
 
+def _angle(Ta: npt.NDArray[np.float64], Tb: npt.NDArray[np.float64]) -> float:
+    return float(np.linalg.norm(pin.log3(Ta[:3, :3].T @ Tb[:3, :3])))
+
+
 def _to_home(
     run: _Run, q: npt.NDArray[np.float64], gripper: str, placement: str
 ) -> npt.NDArray[np.float64]:
     """A free motion from a pre-grasp `q` to the start posture (reversed: from it).
 
-    Straight in the joints when that is free; else the hand first backs away from the
-    table along a line (world -x, then up: `BoxFlipConfig.home_vias`) and goes straight
-    from there, so it does not sweep through the table's edge.
+    Straight in the joints when that keeps the free motions' margin (the `transit` checker);
+    else the hand first backs away from the table along a line (world -x, then up:
+    `BoxFlipConfig.home_vias`), with the usual margins, and goes on from there with the free
+    motions' one, so it does not sweep past the table's edge: straight in the joints, or, when
+    that swings it forward past the edge again (a hand that reached across the body), with
+    the elbow folded first.
     """
     p = run.problem
-    checker = p.checkers[f"on_table:{placement}"]
-    out = straight_balanced(p, q, p.q_start, checker)
+    checker = run.table_checker(placement)
+    free = run.table_checker(placement, transit=True)
+    out = straight_balanced(p, q, p.q_start, free)
     if out.path is not None:
         return out.path
     data = p.model.createData()
@@ -237,44 +298,120 @@ def _to_home(
         away = follow_guide(p, q, guide, steps, checker, "arm")
         if away.path is None:
             continue
-        rest = straight_balanced(p, away.path[-1], p.q_start, checker)
+        rest = straight_balanced(p, away.path[-1], p.q_start, free)
+        if rest.path is None:
+            rest = _tucked_home(run, away.path[-1], gripper, free)
         if rest.path is not None:
             return np.vstack([away.path, rest.path[1:]])
     raise _Failed(f"transit {placement}: {out.reason} at s = {out.at:.2f}, and through every via")
 
 
-def _realise_one_hand(run: _Run, route: Route) -> None:
+def _tucked_home(
+    run: _Run, q: npt.NDArray[np.float64], gripper: str, checker: CollisionChecker
+) -> LeafPath:
+    """From `q`, straight in the joints to `q` with the elbow folded (the hand pulled in to
+    the shoulder, `BoxFlipConfig.tucked_elbow_rad`), then straight to the start posture."""
     p = run.problem
-    (grasp,) = route.grasps
+    elbow = p.model.joints[p.model.getJointId(f"arm_{gripper}_4_joint")].idx_q
+    tucked = q.copy()
+    tucked[elbow] = p.config.tucked_elbow_rad
+    fold = straight_balanced(p, q, tucked, checker)
+    if fold.path is None:
+        return fold
+    rest = straight_balanced(p, fold.path[-1], p.q_start, checker)
+    if rest.path is None:
+        return rest
+    return LeafPath(np.vstack([fold.path, rest.path[1:]]), "", 1.0)
+
+
+EdgePaths = list[tuple[Edge, npt.NDArray[np.float64]]]
+
+
+def _hold_paths(
+    run: _Run, hold: Hold, frm: str, to: str, grasped: Grasped, home: bool
+) -> EdgePaths:
+    """One hand carries the box from placement `frm` to `to`: from the start posture to the
+    pre-grasp, the approach, the box path (lift, transfer in and out, place), the retreat and,
+    if `home`, back to the start posture."""
+    p = run.problem
+    (grasp,) = hold.grasps
     g, h = grasp.gripper, grasp.handle
-    to_transit, approach, lift, transfer_in = route.to_hold
-    transfer_out, place, retreat, back = route.from_hold
-    q_grasp, pre = _sample_grasp(run, g, h)
-    run.paths.append((to_transit, _to_home(run, pre[-1], g, "start")[::-1]))
-    run.paths.append((approach, pre[::-1]))
+    to_transit, approach, lift, transfer_in = hold.to_hold
+    transfer_out, place, retreat, back = hold.from_hold
+    q_grasp, pre = grasped
+    paths = [(to_transit, _to_home(run, pre[-1], g, frm)[::-1]), (approach, pre[::-1])]
     reason = ""
     for _ in range(p.config.transfer_samples):
-        poses, long_way = _box_poses(run)
+        poses, long_way = _box_poses(run, frm, to)
         run.samples += 1
         try:
             pieces = _carry(run, q_grasp, g, h, poses, long_way)
         except _Failed as failure:
             reason = failure.reason
             continue
-        run.paths.append((lift, pieces[0]))
-        run.paths.append((transfer_in, np.vstack([pieces[1], pieces[2][1:]])))
-        run.paths.append((transfer_out, pieces[3]))
-        run.paths.append((place, pieces[4]))
+        over = np.vstack([pieces[1], *(piece[1:] for piece in pieces[2:-2])])
+        paths += [(lift, pieces[0]), (transfer_in, over), (transfer_out, pieces[-2]),
+                  (place, pieces[-1])]  # fmt: skip
         break
     else:
-        raise _Failed(f"transfer: no box path in {p.config.transfer_samples} samples ({reason})")
-    away = _line(run, run.paths[-1][1][-1], g, h, "goal")
-    run.paths.append((retreat, away))
-    if p.config.return_home:
-        run.paths.append((back, _to_home(run, away[-1], g, "goal")))
+        raise _Failed(
+            f"transfer to {to}: no box path in {p.config.transfer_samples} samples ({reason})"
+        )
+    away = _line(run, paths[-1][1][-1], g, h, to, arriving=False)
+    paths.append((retreat, away))
+    if home:
+        paths.append((back, _to_home(run, away[-1], g, to)))
+    return paths
 
 
-def _assemble(problem: BoxFlipProblem, run: _Run) -> PlannedPath:
+def _realise_one_hand(run: _Run, route: Route) -> None:
+    (hold,) = route.holds
+    (grasp,) = hold.grasps
+    grasped = _sample_grasp(run, grasp.gripper, grasp.handle, "start")
+    run.paths += _hold_paths(run, hold, "start", "goal", grasped, run.problem.config.return_home)
+
+
+def _intermediate_placement(run: _Run) -> npt.NDArray[np.float64]:
+    """A placement between the start and the goal, in the orientation of one of them."""
+    p = run.problem
+    T0, TG = p.placements["start"], p.placements["goal"]
+    u = run.rng.uniform(*p.config.regrasp_between)
+    T = (TG if run.rng.integers(2) else T0).copy()
+    T[:3, 3] = (1.0 - u) * T0[:3, 3] + u * TG[:3, 3]
+    return T
+
+
+def _realise_regrasp(run: _Run, route: Route) -> None:
+    """The first hand carries the box to a sampled intermediate placement and lets go; the
+    second takes it from there to the goal."""
+    p = run.problem
+    first, second = route.holds
+    (a,), (b,) = first.grasps, second.grasps
+    grasped = _sample_grasp(run, a.gripper, a.handle, "start")
+    reason = ""
+    for _ in range(p.config.regrasp_samples):
+        run.samples += 1
+        run.put_box(REGRASP_PLACEMENT, _intermediate_placement(run))
+        try:
+            paths = _hold_paths(run, first, "start", REGRASP_PLACEMENT, grasped, True)
+            regrasped = _sample_grasp(run, b.gripper, b.handle, REGRASP_PLACEMENT)
+            paths += _hold_paths(
+                run, second, REGRASP_PLACEMENT, "goal", regrasped, p.config.return_home
+            )
+        except _Failed as failure:
+            reason = failure.reason
+            continue
+        run.paths += paths
+        return
+    raise _Failed(
+        f"no intermediate placement in {p.config.regrasp_samples} samples (last: {reason})"
+    )
+
+
+_REALISE = {"one hand": _realise_one_hand, "regrasp": _realise_regrasp}
+
+
+def _assemble(problem: BoxFlipProblem, run: _Run, stats: PlanStats) -> PlannedPath:
     cfg = problem.config
     times, qs, vs, parts, t0 = [np.zeros(1)], [], [], [], 0.0
     for edge, path in run.paths:
@@ -296,9 +433,12 @@ def _assemble(problem: BoxFlipProblem, run: _Run) -> PlannedPath:
                               edge.surface or "", motion))  # fmt: skip
         t0 = t1
     traj = Trajectory(np.concatenate(times), np.vstack(qs), np.vstack(vs))
-    checks = sum(c.checks for c in problem.checkers.values())
-    return PlannedPath(traj, tuple(parts), problem.robot.spec.actuated_joints,
-                       PlanStats(checks, run.samples))  # fmt: skip
+    return PlannedPath(traj, tuple(parts), problem.robot.spec.actuated_joints, stats)
+
+
+def _checks(problem: BoxFlipProblem, extra: int) -> int:
+    """Collision checks of the search: the problem's checkers' and `extra` (the runs' own)."""
+    return extra + sum(c.checks for c in problem.checkers.values())
 
 
 def search_box_flip(problem: BoxFlipProblem, seed: int) -> BoxFlipSearch:
@@ -311,20 +451,25 @@ def search_box_flip(problem: BoxFlipProblem, seed: int) -> BoxFlipSearch:
     for checker in problem.checkers.values():
         checker.checks = 0
     attempts: list[RouteAttempt] = []
-    samples = 0
+    samples, extra_checks = 0, 0
     for index, route in enumerate(box_flip_routes(problem.graph)):
         run = _Run(problem, np.random.default_rng([seed, index]))
         try:
-            if len(route.grasps) != 1:
+            realise = _REALISE.get(route.family)
+            if realise is None:
                 raise _Failed("two-hand motions (closed kinematic chain) are not realised yet")
-            _realise_one_hand(run, route)
+            realise(run, route)
         except _Failed as failure:
             attempts.append(RouteAttempt(route.name, False, failure.reason))
             samples += run.samples
+            extra_checks += run.all_checks()
             continue
         attempts.append(RouteAttempt(route.name, True, "ok"))
-        return BoxFlipSearch(_assemble(problem, run), tuple(attempts))
-    checks = sum(c.checks for c in problem.checkers.values())
+        placements = (problem.placements["start"], *run.placements.values(),
+                      problem.placements["goal"])  # fmt: skip
+        stats = PlanStats(_checks(problem, extra_checks + run.all_checks()), samples + run.samples)
+        return BoxFlipSearch(_assemble(problem, run, stats), tuple(attempts), placements)
+    checks = _checks(problem, extra_checks)
     detail = "; ".join(f"{a.route}: {a.reason}" for a in attempts)
     failure = PlanFailure(problem.box_object, "", "no_path", detail, PlanStats(checks, samples))
     return BoxFlipSearch(failure, tuple(attempts))

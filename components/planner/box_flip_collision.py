@@ -7,7 +7,9 @@ gripper, as the simulator's rigid grasp does). Each place gets its own `Collisio
 
 * ``on_table:<placement>``: the box a world shape (group ``box``) at that placement; the
   ``approach`` mode takes no margin with it (a gripper comes to rest against its face);
-* ``held:<gripper>``: the box on the gripper's grasp frame, in group ``bit`` so that the
+* ``transit:<placement>``: the same world with a wider world margin, for free motions away
+  from the box (they are not servoed, and the table may stand off its nominal pose);
+* ``held:<gripper>:<handle>``: the box on the gripper's grasp frame, in group ``bit`` so that the
   ``approach`` mode (used on ``lift`` and ``place`` edges, where the box rests on or leaves
   the table) drops the box × table pair, and every other pair of the table takes no margin.
   The box is checked against every robot shape except the holding hands' (whose fingertips
@@ -19,6 +21,7 @@ Self-collision pairs are the SRDF's (`srdf.srdf_self_collision_pairs`).
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -96,6 +99,29 @@ def held_checker(
     return _checker(robot, model, (shape, _table(surface)), [*robot_pairs, *extra], cfg)
 
 
+@dataclass(frozen=True, eq=False)
+class PlacementCheckers:
+    """Builds the checkers of any placement of the box (the task's two, and the intermediate
+    placements a regrasp samples): ``on_table`` with the usual margins, ``transit`` with the
+    free motions' wider world margin."""
+
+    robot: RobotModel
+    model: pin.Model
+    box: MovableObject
+    surface: Surface
+    robot_pairs: tuple[tuple[str, str], ...]
+    config: CollisionConfig
+    transit_margin_m: float
+
+    def at(self, T_world_box: npt.NDArray[np.float64], transit: bool = False) -> CollisionChecker:
+        """The checker of the box lying at `T_world_box` (4x4)."""
+        config = self.config
+        if transit:
+            config = CollisionConfig(self.transit_margin_m, config.self_margin_m)
+        return table_checker(self.robot, self.model, self.box, self.surface, T_world_box,
+                             self.robot_pairs, config)  # fmt: skip
+
+
 def box_flip_checkers(
     robot: RobotModel,
     model: pin.Model,
@@ -104,21 +130,23 @@ def box_flip_checkers(
     placements: Mapping[str, npt.NDArray[np.float64]],
     holds: Mapping[str, tuple[str, npt.NDArray[np.float64], tuple[str, ...]]],
     config: CollisionConfig,
-) -> dict[str, CollisionChecker]:
-    """Every checker, keyed ``on_table:<placement>`` and ``held:<hold>``.
+    transit_margin_m: float,
+) -> tuple[dict[str, CollisionChecker], PlacementCheckers]:
+    """Every checker, keyed ``on_table:<placement>``, ``transit:<placement>`` and
+    ``held:<hold>``, and the builder of further placements' checkers.
 
     Args:
         placements: Placement name -> `T_world_box` (4x4).
         holds: Hold name -> (gripper carrying the box shape, `T_grasp_box` 4x4 in its grasp
             frame, the sides of every hand holding the box).
+        transit_margin_m: World margin of the ``transit`` checkers.
     """
     pairs = srdf_self_collision_pairs(robot.model, robot.collision_model, srdf_path(robot))
-    out = {
-        f"on_table:{name}": table_checker(robot, model, box, surface, T, pairs, config)
-        for name, T in placements.items()
-    }
+    tables = PlacementCheckers(robot, model, box, surface, pairs, config, transit_margin_m)
+    out = {f"on_table:{name}": tables.at(T) for name, T in placements.items()}
+    out |= {f"transit:{name}": tables.at(T, transit=True) for name, T in placements.items()}
     for name, (gripper, T, hands) in holds.items():
         out[f"held:{name}"] = held_checker(
             robot, model, box, surface, gripper, T, hands=hands, robot_pairs=pairs, config=config
         )
-    return out
+    return out, tables

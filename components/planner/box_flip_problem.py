@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from components.planner.box_flip_collision import box_flip_checkers
+from components.planner.box_flip_collision import PlacementCheckers, box_flip_checkers
 from components.planner.collision import CollisionChecker, CollisionConfig
 from components.planner.constraint_graph import ConstraintGraph, build_constraint_graph
 from components.planner.constraints.balance import (
@@ -46,10 +46,17 @@ class BoxFlipConfig:
 
     Attributes:
         grasp_samples: Random seeds projected onto a grasp, per route and hand.
-        transfer_samples: Box paths (lift height, shift, turn direction) tried per route.
+        transfer_samples: Box paths (lift height, shift, turn direction) tried per hold.
+        regrasp_samples: Intermediate placements tried per regrasp route.
+        regrasp_between: Range of the fraction of the way from the start placement to the
+            goal at which a regrasp's intermediate placement lies (its orientation is the
+            start's or the goal's: one of the two holds turns the box over).
         home_vias: (back, up) hand offsets (m) tried in order when the straight free
             motion between a pre-grasp and the start posture collides: the hand first
             goes back (world -x) and up by them, then straight to the posture.
+        tucked_elbow_rad: The elbow (``arm_<side>_4_joint``) folded, the hand at the shoulder:
+            where a free motion home goes first when the straight one from the via swings
+            the hand forward past the table's edge.
         pregrasp_distance_m: Pre-grasp distance behind a handle, along its approach axis.
         lift_height_m: Height of the pre-placement above its placement.
         flip_height_m: Range of the box-centre heights above its start placement at which
@@ -91,6 +98,10 @@ class BoxFlipConfig:
         path_speed: Largest speed along a path parameter (per second of path length).
         path_accel: Largest acceleration along a path parameter.
         collision: Security margins.
+        transit_margin_m: World margin of free motions (transit edges) once the hand is off
+            its line away from the pre-grasp (`_to_home`'s vias): they are not servoed, and
+            the table stands up to 2 cm and 3° off its nominal pose (a run of the regrasp
+            scenario brushed the table's near edge with a fingertip planned 10 mm from it).
         projector: Newton projector settings. Path samples, each projected from the
             previous one, take its slight null-space pull towards the start posture (it
             keeps the continuation off the joint limits; on the place and the transfer down
@@ -100,7 +111,10 @@ class BoxFlipConfig:
 
     grasp_samples: int = 40
     transfer_samples: int = 8
+    regrasp_samples: int = 4
+    regrasp_between: tuple[float, float] = (0.35, 0.65)
     home_vias: tuple[tuple[float, float], ...] = ((0.2, 0.05), (0.35, 0.05), (0.35, 0.15))
+    tucked_elbow_rad: float = -2.2
     pregrasp_distance_m: float = 0.08
     lift_height_m: float = 0.04
     flip_height_m: tuple[float, float] = (0.14, 0.24)
@@ -123,6 +137,7 @@ class BoxFlipConfig:
     collision: CollisionConfig = field(
         default_factory=lambda: CollisionConfig(world_margin_m=0.01, self_margin_m=0.005)
     )
+    transit_margin_m: float = 0.02
     projector: ProjectorConfig = field(
         default_factory=lambda: ProjectorConfig(
             tolerance=1e-9,
@@ -152,7 +167,7 @@ class BoxFlipProblem:
         camera_frame_id: Head camera optical frame.
         q_start: (nq,) start: half_sitting with the scenario's home posture.
         bounds: Joint position limits (`BoxFlipConfig.joint_margin_rad` inside the robot's).
-        servo_bounds: Tighter ones for the place (`BoxFlipConfig.servo_margin_rad`).
+        servo_bounds: Tighter ones for the place (`BoxFlipConfig.servo_margin_rad` further in).
         servo_posture: (nq,) `q_start` with the servo joints in the middle of their ranges:
             where the null-space pull goes on the place and the transfer down to it.
         moving_v: Velocity indices the projections move: all but the fingers' gripper joints
@@ -160,6 +175,7 @@ class BoxFlipProblem:
         legs_v: Root and leg velocity indices (balance-only projections of free motions).
         v_max: (nv,) velocity limits of the time parameterisation.
         checkers: See `box_flip_collision.box_flip_checkers`.
+        placement_checkers: Builds the checker of another placement (a regrasp's).
         config: Settings.
     """
 
@@ -182,6 +198,7 @@ class BoxFlipProblem:
     legs_v: npt.NDArray[np.int64]
     v_max: npt.NDArray[np.float64]
     checkers: Mapping[str, CollisionChecker]
+    placement_checkers: PlacementCheckers
     config: BoxFlipConfig
 
     @property
@@ -232,9 +249,10 @@ def _inside(
     bounds: JointBounds, fixed: set[int], margin_rad: float, servo: set[int], servo_rad: float
 ) -> tuple[JointBounds, JointBounds]:
     """`bounds` moved inwards by `margin_rad` except for the joints that never move, and the
-    same with the `servo` joints `servo_rad` inside."""
+    same with the `servo` joints `servo_rad` further in (the trajectory's interpolation between
+    samples may bulge past a bound the path rides by a little: `margin_rad` covers that)."""
     margin = np.array([0.0 if v in fixed else margin_rad for v in bounds.v_index.tolist()])
-    tighter = np.where(np.isin(bounds.v_index, list(servo)), np.maximum(margin, servo_rad), margin)
+    tighter = np.where(np.isin(bounds.v_index, list(servo)), margin + servo_rad, margin)
     return bounds.inside(margin), bounds.inside(tighter)
 
 
@@ -274,6 +292,10 @@ def build_box_flip_problem(
     }
     v_max = np.asarray(model.velocityLimit, dtype=np.float64) * config.velocity_scale
     v_max[:3], v_max[3:6] = config.root_speed
+    checkers, placement_checkers = box_flip_checkers(
+        robot, model, task.box, task.surface, placements, holds, config.collision,
+        config.transit_margin_m,
+    )  # fmt: skip
     legs = _velocity_indices(model, ("leg",))
     fixed = set(_velocity_indices(model, ("gripper", "leg_left_1", "leg_right_1")))
     servo = set(_velocity_indices(model, config.servo_joints)) - fixed
@@ -300,8 +322,7 @@ def build_box_flip_problem(
         moving_v=np.array([i for i in range(model.nv) if i not in fixed], dtype=np.int64),
         legs_v=np.array([*range(6), *legs], dtype=np.int64),
         v_max=v_max,
-        checkers=box_flip_checkers(
-            robot, model, task.box, task.surface, placements, holds, config.collision
-        ),
+        checkers=checkers,
+        placement_checkers=placement_checkers,
         config=config,
     )

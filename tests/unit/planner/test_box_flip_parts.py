@@ -36,15 +36,25 @@ def test_grasp_frame_sits_between_the_fingertips(problem: BoxFlipProblem) -> Non
         assert np.allclose(T.rotation[:, 2], (0.0, 0.0, -1.0))  # z along the fingers
 
 
-def test_routes_try_one_hand_on_its_own_side_first(problem: BoxFlipProblem) -> None:
+def test_routes_try_one_hand_then_regrasps_then_two_hands_own_side_first(
+    problem: BoxFlipProblem,
+) -> None:
     routes = box_flip_routes(problem.graph)
     assert [r.name for r in routes[:2]] == [
         "one hand: left grasps box/left",
         "one hand: right grasps box/right",
     ]
-    assert [e.kind for e in routes[0].to_hold] == ["transit", "approach", "lift", "transfer"]
-    assert [e.kind for e in routes[0].from_hold] == ["transfer", "place", "retreat", "transit"]
-    assert all(len(r.grasps) == 2 for r in routes[4:])
+    (hold,) = routes[0].holds
+    assert [e.kind for e in hold.to_hold] == ["transit", "approach", "lift", "transfer"]
+    assert [e.kind for e in hold.from_hold] == ["transfer", "place", "retreat", "transit"]
+    assert [r.family for r in routes] == ["one hand"] * 4 + ["regrasp"] * 8 + ["two hands"] * 2
+    regrasps = routes[4:12]
+    assert regrasps[0].name == "regrasp: left grasps box/left, then right grasps box/right"
+    for route in regrasps:  # the other gripper takes the box over
+        first, second = route.holds
+        assert first.grasps[0].gripper != second.grasps[0].gripper
+        assert first.from_hold[-1].target == second.to_hold[0].source == "free"
+    assert all(len(r.holds) == 1 and len(r.holds[0].grasps) == 2 for r in routes[12:])
 
 
 def test_balanced_grasp_and_approach_line_keep_every_constraint(problem: BoxFlipProblem) -> None:
