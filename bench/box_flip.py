@@ -33,7 +33,8 @@ def run_many(scenario: Path, seeds: range, open_loop: bool) -> list[dict]:
               f"upside down {box['upside_down']}; margin {balance['min_com_margin_m'] * 1e3:.0f} "
               f"mm, fell {balance['fell']}; slip {slip.get('slip_translation_m', 0) * 1e3:.1f} "
               f"mm; rtf {summary['real_time_factor']:.2f}"
-              + ("" if summary["success"] else f"; {summary['failure']}"), flush=True)  # fmt: skip
+              + ("" if summary["final_state"] == "done" else f"; {summary['final_state']}: "
+                 f"{summary['failure']}"), flush=True)  # fmt: skip
     return results
 
 

@@ -2,7 +2,8 @@
 
 Built once from a box-flip `Scenario` and read-only afterwards. The box is not a joint of
 the planning model (see `box_flip_collision`): while it lies on the table its pose is one of
-two placements (``start``, ``goal``), while held it is rigidly attached to the holding
+the task's two placements (``start``, ``goal``) or an intermediate one a regrasp samples
+(`box_flip.REGRASP_PLACEMENT`), while held it is rigidly attached to the holding
 gripper's grasp frame, ``T_world_box = T_world_grasp(q) · T_handle_box``.
 """
 

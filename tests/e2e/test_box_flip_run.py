@@ -1,4 +1,5 @@
-"""The box flip end to end: Talos flips the box on the table, with slip, as real processes.
+"""The box flip end to end: Talos flips the box on the table, with slip, as real processes;
+and the regrasp scenario, where one hand hands the box over to the other through the table.
 
 Reduced for CI: 320x240 head images (a quarter of the pixels to render and search for tags)
 and the plan's shorter goal, `placed` (the run ends once the hand has retreated from the
@@ -12,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from bus_schemas import Plan, decode
+from bus_schemas import GripperCommand, Plan, decode
 from components.recorder.reader import McapLog
 from orchestrator.launch import LaunchOptions, launch
 from orchestrator.recording_info import describe
@@ -40,3 +41,29 @@ def test_reduced_box_flip_succeeds_with_slip_and_balance(tmp_path: Path) -> None
     (plan,) = [decode(m.payload) for m in McapLog(tmp_path / "run.mcap").iter_messages(
         ["planner/plan"])]  # fmt: skip
     assert isinstance(plan, Plan) and plan.parts[-1].kind == "retreat"  # no way back home
+
+
+def test_reduced_regrasp_hands_the_box_over_and_succeeds(tmp_path: Path) -> None:
+    """box_flip_regrasp.toml: no one-hand route exists, the plan hands the box over on the
+    table, and the run closes both grippers on the box in turn (each grasp with its slip)."""
+    options = LaunchOptions(scenario=Path("scenarios/box_flip_regrasp.toml"), seed=0,
+                            out=tmp_path, sets=REDUCED, wall_timeout_s=600)  # fmt: skip
+    code = launch(options)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert code == 0 and summary["success"] and summary["final_state"] == "done", summary
+    box, balance = summary["box"], summary["balance"]
+    assert box["upside_down"] and box["position_error_m"] <= 0.01, box
+    assert box["angle_error_rad"] <= 0.0524, box
+    assert not balance["fell"] and balance["min_com_margin_m"] >= 0.03, balance
+    log = McapLog(tmp_path / "run.mcap")
+    (plan,) = [decode(m.payload) for m in log.iter_messages(["planner/plan"])]
+    assert isinstance(plan, Plan)
+    lifts = [(p.gripper, p.handle) for p in plan.parts if p.kind == "lift"]
+    assert len(lifts) == 2 and lifts[0][0] != lifts[1][0], lifts
+    closed = []  # the grippers in the order they closed on the box
+    for m in log.iter_messages(["controller/gripper"]):
+        command = decode(m.payload)
+        assert isinstance(command, GripperCommand)
+        if command.close and (not closed or closed[-1] != command.gripper):
+            closed.append(command.gripper)
+    assert closed == [g for g, _ in lifts], closed
