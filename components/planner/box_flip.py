@@ -50,6 +50,7 @@ from components.planner.box_flip_problem import BoxFlipProblem
 from components.planner.box_flip_routes import Hold, Route, box_flip_routes
 from components.planner.box_guides import (
     BoxPath,
+    Turn,
     along_local_z,
     approach_look_point,
     hand_at,
@@ -95,6 +96,13 @@ class _Failed(Exception):
         self.reason = reason
 
 
+EdgePaths = list[tuple[Edge, npt.NDArray[np.float64]]]
+
+
+def _checker_key(placement: str, transit: bool) -> str:
+    return f"{'transit' if transit else 'on_table'}:{placement}"
+
+
 @dataclass
 class _Run:
     """One route's attempt: its random draws, its paths so far, and the placements (with
@@ -102,11 +110,11 @@ class _Run:
 
     problem: BoxFlipProblem
     rng: np.random.Generator
-    paths: list[tuple[Edge, npt.NDArray[np.float64]]] = field(default_factory=list)
+    paths: EdgePaths = field(default_factory=list)
     samples: int = 0
     placements: dict[str, npt.NDArray[np.float64]] = field(default_factory=dict)
     table_checkers: dict[str, CollisionChecker] = field(default_factory=dict)
-    checks: int = 0  # of the table checkers of placements replaced since
+    checks: int = 0  # made by table checkers that a moved placement has since replaced
 
     def placement(self, name: str) -> npt.NDArray[np.float64]:
         """`T_world_box` of a placement: the problem's or one this run added."""
@@ -114,7 +122,7 @@ class _Run:
 
     def table_checker(self, placement: str, transit: bool = False) -> CollisionChecker:
         """The checker of the box lying at `placement` (`transit`: of free motions)."""
-        key = f"{'transit' if transit else 'on_table'}:{placement}"
+        key = _checker_key(placement, transit)
         if key in self.table_checkers:
             return self.table_checkers[key]
         return self.problem.checkers[key]
@@ -122,7 +130,7 @@ class _Run:
     def put_box(self, name: str, T_world_box: npt.NDArray[np.float64]) -> None:
         """Add (or move) the placement `name`, with its checkers."""
         for transit in (False, True):
-            key = f"{'transit' if transit else 'on_table'}:{name}"
+            key = _checker_key(name, transit)
             if key in self.table_checkers:
                 self.checks += self.table_checkers[key].checks
             self.table_checkers[key] = self.problem.placement_checkers.at(T_world_box, transit)
@@ -251,7 +259,8 @@ def _box_poses(run: _Run, frm: str, to: str) -> tuple[list[npt.NDArray[np.float6
     cfg = run.problem.config
     T0, TG = run.placement(frm), run.placement(to)
     up = np.array([0.0, 0.0, cfg.lift_height_m])
-    if _angle(T0, TG) < 1e-6:  # a plain carry: over the middle, twice the lift height up
+    if abs(Turn.between(T0[:3, :3], TG[:3, :3]).angle_rad) < 1e-6:
+        # a plain carry: over the middle, twice the lift height up
         over = translated(slid(T0, TG, 0.5), 2.0 * up)
         return [T0, translated(T0, up), over, translated(TG, up), TG], False
     height = run.rng.uniform(*cfg.flip_height_m)
@@ -260,10 +269,6 @@ def _box_poses(run: _Run, frm: str, to: str) -> tuple[list[npt.NDArray[np.float6
     B = A.copy()
     B[:3, :3] = TG[:3, :3]
     return [T0, translated(T0, up), A, B, translated(TG, up), TG], bool(run.rng.integers(2))
-
-
-def _angle(Ta: npt.NDArray[np.float64], Tb: npt.NDArray[np.float64]) -> float:
-    return float(np.linalg.norm(pin.log3(Ta[:3, :3].T @ Tb[:3, :3])))
 
 
 def _to_home(
@@ -322,9 +327,6 @@ def _tucked_home(
     if rest.path is None:
         return rest
     return LeafPath(np.vstack([fold.path, rest.path[1:]]), "", 1.0)
-
-
-EdgePaths = list[tuple[Edge, npt.NDArray[np.float64]]]
 
 
 def _hold_paths(
