@@ -2,9 +2,9 @@
 
 Usage: python bench/box_flip.py [--seeds N] [--first-seed K] [--mode both|closed|open]
 Each run is `python -m orchestrator launch scenarios/box_flip.toml --seed K` in-process; a line
-per run as it ends (success, the box's final error, balance margin, fall, slip), then per
-mode the success count and medians. Runs are deterministic (lockstep): only the real-time
-factor depends on the machine's load.
+per run as it ends (success, the box's final error, balance margin, fall, sway, sole slide,
+slip), then per mode the success count and medians. Runs are deterministic (lockstep): only
+the real-time factor depends on the machine's load.
 """
 
 from __future__ import annotations
@@ -31,7 +31,9 @@ def run_many(scenario: Path, seeds: range, open_loop: bool) -> list[dict]:
         print(f"seed {seed} {mode}: {'ok' if summary['success'] else 'FAIL'} "
               f"box {box['position_error_m'] * 1e3:.1f} mm / {box['angle_error_rad']:.3f} rad "
               f"upside down {box['upside_down']}; margin {balance['min_com_margin_m'] * 1e3:.0f} "
-              f"mm, fell {balance['fell']}; slip {slip.get('slip_translation_m', 0) * 1e3:.1f} "
+              f"mm, fell {balance['fell']}, sway {balance['max_sway_m'] * 1e3:.1f} mm, sole "
+              f"slide {balance['max_sole_slide_m'] * 1e3:.1f} mm; "
+              f"slip {slip.get('slip_translation_m', 0) * 1e3:.1f} "
               f"mm; rtf {summary['real_time_factor']:.2f}"
               + ("" if summary["final_state"] == "done" else f"; {summary['final_state']}: "
                  f"{summary['failure']}"), flush=True)  # fmt: skip
@@ -43,8 +45,11 @@ def describe(label: str, results: list[dict]) -> str:
     errors = [r["box"]["position_error_m"] * 1e3 for r in results if r["box"]["upside_down"]]
     median = statistics.median(errors) if errors else float("nan")
     rtf = statistics.median(r["real_time_factor"] for r in results)
+    sway = statistics.median(r["balance"]["max_sway_m"] * 1e3 for r in results)
+    slide = statistics.median(r["balance"]["max_sole_slide_m"] * 1e3 for r in results)
     return (f"{label:12} {ok}/{len(results)} succeeded; box error median {median:.1f} mm "
-            f"(upside down runs); real-time factor median {rtf:.2f}")  # fmt: skip
+            f"(upside down runs); medians of the runs' max sway {sway:.1f} mm and max sole "
+            f"slide {slide:.1f} mm; real-time factor median {rtf:.2f}")  # fmt: skip
 
 
 def main() -> None:

@@ -6,6 +6,11 @@ the true state every 20 ms: the support margin (signed distance of the centre of
 projection to the soles' support polygon, positive inside), whether a sole left the floor, and
 the root's tilt (reported only: the pelvis leans by design when the robot reaches down). The
 robot fell when its centre of mass left the support polygon or a sole lifted or rolled.
+
+Two more balance figures say how steadily it stood (reported, not criteria): the SWAY, the
+largest horizontal distance of the centre of mass from its mean over the half second around
+it (a planned quasi-static motion stays well under a millimetre from that mean, a rocking
+robot does not), and the SLIDE, the farthest a sole moved on the floor from where it stood.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from bus_schemas import FsmState, GroundTruth, HumanoidTruth, PlanFailed, SampledFaults
-from components.planner.constraints.balance import SoleContact, sole_contacts, support_margin
+from components.planner.constraints.balance import sole_contacts, support_margin
 from components.recorder.reader import McapLog
 from components.robot_model import RobotModel, build_robot_model
 from components.scenario import Scenario
@@ -31,6 +36,7 @@ UPSIDE_DOWN_COS = float(np.cos(np.radians(10.0)))  # box z within 10° of straig
 SOLE_LIFT_M = 0.02  # a sole this high above the floor has left it
 SOLE_ROLL_COS = float(np.cos(np.radians(10.0)))  # or tilted this much: the robot is falling
 MARGIN_EVERY_N_TICKS = 4  # support margin on every 4th tick (20 ms): ~30 µs each
+SWAY_WINDOW_S = 0.5  # the sway is measured against the CoM's mean over this window
 
 
 @dataclass
@@ -49,6 +55,8 @@ class BalanceResult:
     min_com_margin_m: float = float("nan")
     max_tilt_rad: float = float("nan")
     fell: bool = False
+    max_sway_m: float = float("nan")
+    max_sole_slide_m: float = float("nan")
 
 
 @dataclass
@@ -90,16 +98,74 @@ def box_result(
     )
 
 
-def _a_sole_left_the_floor(
-    robot: RobotModel, q: npt.NDArray[np.float64], contacts: Sequence[SoleContact]
-) -> bool:
-    data = robot.model.createData()
-    pin.framesForwardKinematics(robot.model, data, q)
-    for contact in contacts:
-        T = data.oMf[robot.frame_id(contact.frame)]
-        if T.translation[2] > SOLE_LIFT_M or T.rotation[2, 2] < SOLE_ROLL_COS:
-            return True
-    return False
+def max_sway(com_xy: npt.ArrayLike, window_ticks: int) -> float:
+    """The largest horizontal distance of the CoM from its centred moving mean (m).
+
+    Args:
+        com_xy: The CoM's ground projection at every tick, (n, 2).
+        window_ticks: Ticks of the moving mean (odd: centred); fewer samples give nan.
+    """
+    c = np.asarray(com_xy, dtype=np.float64).reshape(-1, 2)
+    if len(c) < window_ticks:
+        return float("nan")
+    kernel = np.ones(window_ticks) / window_ticks
+    mean = np.stack([np.convolve(c[:, i], kernel, mode="valid") for i in range(2)], axis=1)
+    centred = c[window_ticks // 2 : window_ticks // 2 + len(mean)]
+    return float(np.linalg.norm(centred - mean, axis=1).max())
+
+
+def _sway_window_ticks(stamps_ns: Sequence[int]) -> int:
+    """`SWAY_WINDOW_S` in ticks of the humanoid truth (odd, so that the mean is centred)."""
+    if len(stamps_ns) < 2:
+        return 1
+    tick_ns = float(np.median(np.diff(stamps_ns)))
+    return 2 * round(SWAY_WINDOW_S * 1e9 / tick_ns / 2) + 1
+
+
+class _BalanceLog:
+    """The true balance of a run, sample by sample (see the module docstring)."""
+
+    def __init__(self, robot: RobotModel) -> None:
+        self.robot = robot
+        self.contacts = sole_contacts(robot)
+        self.margins: list[float] = []
+        self.tilts: list[float] = []
+        self.com_xy: list[tuple[float, float]] = []
+        self.stamps: list[int] = []
+        self.soles_off = False
+        self.sole_start: list[npt.NDArray[np.float64]] = []
+        self.slide = 0.0
+
+    def add(self, truth: HumanoidTruth, q_joints: tuple[float, ...] | None) -> None:
+        """One tick's truth, with the true joints of the same tick (None: not recorded)."""
+        self.tilts.append(truth.tilt_rad)
+        self.com_xy.append((truth.com_m[0], truth.com_m[1]))
+        self.stamps.append(truth.header.stamp_ns)
+        if q_joints is None or len(self.tilts) % MARGIN_EVERY_N_TICKS != 1:
+            return
+        root = truth.root_pose
+        q = self.robot.compose_q((*root.position_m, *root.quaternion_xyzw), q_joints)
+        self.margins.append(support_margin(self.robot, q, self.contacts))
+        data = self.robot.model.createData()
+        pin.framesForwardKinematics(self.robot.model, data, q)
+        soles = [data.oMf[self.robot.frame_id(c.frame)] for c in self.contacts]
+        self.soles_off = self.soles_off or any(
+            T.translation[2] > SOLE_LIFT_M or T.rotation[2, 2] < SOLE_ROLL_COS for T in soles
+        )
+        where = [T.translation[:2].copy() for T in soles]
+        self.sole_start = self.sole_start or where
+        moved = (float(np.linalg.norm(a - b)) for a, b in zip(where, self.sole_start, strict=True))
+        self.slide = max(self.slide, *moved)
+
+    def result(self) -> BalanceResult:
+        margins = self.margins
+        return BalanceResult(
+            min_com_margin_m=min(margins) if margins else float("nan"),
+            max_tilt_rad=max(self.tilts),
+            fell=self.soles_off or (bool(margins) and min(margins) < 0.0),
+            max_sway_m=max_sway(self.com_xy, _sway_window_ticks(self.stamps)),
+            max_sole_slide_m=self.slide if margins else float("nan"),
+        )
 
 
 def evaluate_box_flip(path: Path, scenario: Scenario) -> BoxFlipEvaluation:
@@ -107,11 +173,7 @@ def evaluate_box_flip(path: Path, scenario: Scenario) -> BoxFlipEvaluation:
     task = scenario.task
     assert isinstance(task, BoxFlipTask)
     evaluation = BoxFlipEvaluation()
-    robot = build_robot_model(scenario.robot_spec())
-    contacts = sole_contacts(robot)
-    margins: list[float] = []
-    tilts: list[float] = []
-    soles_off = False
+    balance = _BalanceLog(build_robot_model(scenario.robot_spec()))
     last: GroundTruth | None = None
     joints: dict[int, tuple[float, ...]] = {}
     topics = ["sim/ground_truth", "sim/humanoid_truth", "sim/faults", "fsm/state", "planner/plan"]
@@ -121,13 +183,7 @@ def evaluate_box_flip(path: Path, scenario: Scenario) -> BoxFlipEvaluation:
             last = msg
             joints[msg.header.stamp_ns] = msg.joint_positions_rad
         elif isinstance(msg, HumanoidTruth):
-            tilts.append(msg.tilt_rad)
-            q_joints = joints.pop(msg.header.stamp_ns, None)
-            if q_joints is not None and len(tilts) % MARGIN_EVERY_N_TICKS == 1:
-                root = msg.root_pose
-                q = robot.compose_q((*root.position_m, *root.quaternion_xyzw), q_joints)
-                margins.append(support_margin(robot, q, contacts))
-                soles_off = soles_off or _a_sole_left_the_floor(robot, q, contacts)
+            balance.add(msg, joints.pop(msg.header.stamp_ns, None))
         elif isinstance(msg, SampledFaults):
             evaluation.faults = {k: v for k, v in msg.details.items()}
             evaluation.slip = {k: v for k, v in msg.details.items() if k.startswith("slip_")}
@@ -144,13 +200,10 @@ def evaluate_box_flip(path: Path, scenario: Scenario) -> BoxFlipEvaluation:
             poses[task.box.name], poses[task.surface.name], task.goal_in_surface.matrix()
         )
         evaluation.sim_time_s = max(evaluation.sim_time_s, last.header.stamp_ns * 1e-9)
-    if tilts:
-        evaluation.balance = BalanceResult(
-            min_com_margin_m=min(margins) if margins else float("nan"),
-            max_tilt_rad=max(tilts),
-            fell=soles_off or (bool(margins) and min(margins) < 0.0),
-        )
-    missed = _missed_criteria(evaluation.box, evaluation.balance, bool(tilts))
+    stood = bool(balance.tilts)
+    if stood:
+        evaluation.balance = balance.result()
+    missed = _missed_criteria(evaluation.box, evaluation.balance, stood)
     evaluation.success = not missed
     if missed and not evaluation.failure:
         evaluation.failure = "; ".join(missed)
@@ -187,7 +240,8 @@ def format_box_flip_table(evaluation: BoxFlipEvaluation) -> str:
         f"box: upside down {b.upside_down}; position error {b.position_error_m * 1e3:.1f} mm, "
         f"angle error {np.degrees(b.angle_error_rad):.2f} deg",
         f"balance: min support margin {bal.min_com_margin_m * 1e3:.1f} mm, max tilt "
-        f"{np.degrees(bal.max_tilt_rad):.2f} deg, fell {bal.fell}",
+        f"{np.degrees(bal.max_tilt_rad):.2f} deg, fell {bal.fell}; sway {bal.max_sway_m * 1e3:.1f} "
+        f"mm, sole slide {bal.max_sole_slide_m * 1e3:.1f} mm",
         f"final state {evaluation.final_state or '-'}; run {verdict}",
     ]
     if evaluation.failure:

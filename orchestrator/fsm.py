@@ -107,8 +107,9 @@ class FsmConfig:
         none for a wheeled base).
     max_support_lift_m: A support task's height error (the z of its linear error) beyond this
         fails the run: the sole is leaving the floor. (Measured over the box flip's seeds 0-9:
-        at most 1.3 mm in a successful run, while the soles slide up to 14 mm; seed 3, leaning
-        on the table through its forearm, lifts a foot at 4 mm/s and falls when it retreats.)
+        at most 1.3 mm in a successful run; seed 3, leaning on the table through its forearm,
+        lifts a foot at 4 mm/s and falls when it retreats. Those runs rocked on their feet;
+        steadied, the seeds measured since (0, 2, 8) stay within 1.1 mm.)
     """
 
     period_ns: int = 5_000_000

@@ -74,7 +74,8 @@ class PartFrames:
 
 @dataclass(frozen=True)
 class SynthesisGains:
-    """Gains λ of each role (1/s) and the base's heading correction (1/m)."""
+    """Gains λ of each role (1/s) and the base's heading correction (1/m). `system` is the
+    planar base's; a humanoid's soles and CoM have theirs in `HumanoidFrames`."""
 
     system: float = 2.0
     edge: float = 2.0
@@ -98,12 +99,24 @@ class HumanoidFrames:
             seed 1; with the height fed back, seed 8's approach held 4.3 mm). Those rows
             stay (sole velocity zero). A sole that tips is put back flat by the ankles:
             without the rotation feedback seed 3 rocked on its feet while placing (sole
-            pitch ±6°).
+            pitch ±6°). At 0.5/s, as low as `com_gain` and for its reason: at 2/s the soles'
+            roll (±3 mrad, in phase on both feet) kept the robot rocking at 2 Hz, CoM ±2 mm
+            (median of seeds 0-9's largest sway 1.9 mm at 2/s, 0.6 mm at 0.5/s).
+        com_gain: Gain of the CoM task (1/s). Low, because the measured CoM includes the
+            robot's rocking on its stiff but finite drives and soles: a lightly damped mode
+            at about 2.2 Hz (ω ≈ 14 rad/s) while an arm holds the box out. Fed back through
+            the integrated drive targets, a gain λ on one such mode of damping ratio ζ is
+            stable only for λ < 2ζω / (1 − 4ζ²). At 2/s the half turn rocked the robot ever
+            harder (growth 0.5/s, so ζ ≈ 0.04 and the bound ≈ 1/s; CoM ±19 mm, a sole
+            sliding 9 mm) until a sole left the floor: seeds 0 and 8, once PhysX had the right
+            arm's true collision meshes. The plan's CoM velocity is fed forward, so the
+            feedback only has slow errors to remove (encoder offsets).
     """
 
     feet: tuple[str, ...] = ("left_sole_link", "right_sole_link")
     com_axes: tuple[int, ...] = (0, 1, 2)
-    sole_gains: tuple[float, float, float, float, float, float] = (0.0, 0.0, 0.0, 2.0, 2.0, 2.0)
+    sole_gains: tuple[float, float, float, float, float, float] = (0.0, 0.0, 0.0, 0.5, 0.5, 0.5)
+    com_gain: float = 0.5
 
     @property
     def sole_tasks(self) -> tuple[tuple[str, str], ...]:
@@ -197,7 +210,7 @@ def _system_tasks(
             )
             for task_name, frame in humanoid.sole_tasks
         )
-        return (*feet, ComTask(robot, axes=humanoid.com_axes, gain=gains.system))
+        return (*feet, ComTask(robot, axes=humanoid.com_axes, gain=humanoid.com_gain))
     return ()
 
 

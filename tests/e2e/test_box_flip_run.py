@@ -24,6 +24,12 @@ SCENARIO = Path("scenarios/box_flip.toml")
 REDUCED = ("sim.image_width_px=320", "sim.image_height_px=240", 'fsm.goal=["placed"]')
 
 
+def _assert_stood_steadily(balance: dict) -> None:
+    """No rocking and no sliding feet: with the CoM fed back at 2/s the half turn rocked the
+    robot (CoM sway 6-13 mm at 2 Hz) and slid a sole 8-10 mm, until a sole left the floor."""
+    assert balance["max_sway_m"] < 0.004 and balance["max_sole_slide_m"] < 0.003, balance
+
+
 def test_reduced_box_flip_succeeds_with_slip_and_balance(tmp_path: Path) -> None:
     options = LaunchOptions(scenario=SCENARIO, seed=0, out=tmp_path, sets=REDUCED,
                             wall_timeout_s=400)  # fmt: skip
@@ -34,6 +40,7 @@ def test_reduced_box_flip_succeeds_with_slip_and_balance(tmp_path: Path) -> None
     assert box["upside_down"] and box["position_error_m"] <= 0.01, box
     assert box["angle_error_rad"] <= 0.0524, box  # 3 degrees
     assert not balance["fell"] and balance["min_com_margin_m"] >= 0.03, balance
+    _assert_stood_steadily(balance)
     assert slip["slip_translation_m"] > 0.005, slip  # the box really slipped in the hand
     assert summary["final_state"] == "done"
     info = describe(tmp_path / "run.mcap")
@@ -55,6 +62,7 @@ def test_reduced_regrasp_hands_the_box_over_and_succeeds(tmp_path: Path) -> None
     assert box["upside_down"] and box["position_error_m"] <= 0.01, box
     assert box["angle_error_rad"] <= 0.0524, box
     assert not balance["fell"] and balance["min_com_margin_m"] >= 0.03, balance
+    _assert_stood_steadily(balance)
     log = McapLog(tmp_path / "run.mcap")
     (plan,) = [decode(m.payload) for m in log.iter_messages(["planner/plan"])]
     assert isinstance(plan, Plan)

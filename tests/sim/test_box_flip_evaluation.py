@@ -58,13 +58,15 @@ def record(out: Path, ticks: int, box_at_goal: bool) -> Path:
 
 def test_a_box_left_lying_fails_and_the_balance_is_measured(tmp_path: Path) -> None:
     scenario = load_scenario(BOX_FLIP)
-    evaluation = evaluate_recording(record(tmp_path, 100, box_at_goal=False), scenario)
+    evaluation = evaluate_recording(record(tmp_path, 200, box_at_goal=False), scenario)
     assert isinstance(evaluation, BoxFlipEvaluation)
     assert not evaluation.success and not evaluation.box.upside_down
     assert evaluation.box.angle_error_rad == pytest.approx(np.pi, abs=0.02)  # half a turn off
     balance = evaluation.balance
     assert not balance.fell and balance.max_tilt_rad < np.radians(0.5)
     assert 0.03 < balance.min_com_margin_m < 0.15  # half_sitting: ~9.5 cm inside
+    # standing still: no rocking, no sliding (a second of ticks: the sway needs half of it)
+    assert balance.max_sway_m < 5e-4 and balance.max_sole_slide_m < 1e-3, balance
     assert evaluation.slip["slip_translation_m"] <= 0.02 + 1e-9
     assert "upside down False" in format_table(evaluation)
     # the summary says which criteria were missed, in words
