@@ -6,8 +6,10 @@ and its joints hold the posture. With SAPIEN 3.0.3 it stands at a 1 ms step with
 drives of stiffness 1e5 and damping 1e3 and friction 1.0 (5 s still: 0.7 mm, 0.05°). With
 self-collision between its links the first `scene.step()` segfaults, so the links do not touch
 each other (`groups.HUMANOID_GROUPS`; the planner checks self-collision with coal). The sleep
-threshold is 0 so PhysX never puts it to sleep (issue 10 saw it fall asleep). Drive force
-limits are not the URDF's effort limits: the drives are ideal, like Tiago's.
+threshold is 0 so PhysX never puts it to sleep (issue 10 saw it fall asleep). The right arm's
+collision meshes, the left's with a negative scale in the URDF, are loaded as mirrored copies
+(`sim/mirrored_meshes.py`): reflected, they segfaulted the step once the forearm touched the
+table. Drive force limits are not the URDF's effort limits: the drives are ideal, like Tiago's.
 
 Joints follow velocity commands exactly like Tiago's (`sim/drive_targets.py`).
 """
@@ -37,6 +39,7 @@ from sim import groups
 from sim.camera import mount_head_camera
 from sim.drive_targets import DrivenArticulation, JointDrives
 from sim.errors import SimError
+from sim.mirrored_meshes import unmirrored_collisions
 from sim.poses import from_sapien, to_sapien
 from sim.scene import add_link_tags, create_scene
 
@@ -109,16 +112,17 @@ def _load_articulation(
 ) -> sapien.physx.PhysxArticulation:
     loader = scene.create_urdf_loader()
     loader.set_material(friction, friction, 0.0)
-    # The URDF file is only read here (its mesh paths are absolute): no folder to keep.
+    # The URDF and the mirrored meshes are only read until the build (the other mesh paths
+    # are absolute): no folder to keep.
     with tempfile.TemporaryDirectory(prefix="sim_humanoid_") as folder:
         urdf = Path(folder) / "robot.urdf"
-        urdf.write_text(urdf_text)
+        urdf.write_text(unmirrored_collisions(urdf_text, Path(folder)))
         builder = loader.load_file_as_articulation_builder(str(urdf))
-    for lb in builder.link_builders:
-        lb.collision_groups = list(groups.HUMANOID_GROUPS)
-    if tags.links:
-        add_link_tags(builder, tags.links, tags.assets)
-    articulation = builder.build(fix_root_link=False)
+        for lb in builder.link_builders:
+            lb.collision_groups = list(groups.HUMANOID_GROUPS)
+        if tags.links:
+            add_link_tags(builder, tags.links, tags.assets)
+        articulation = builder.build(fix_root_link=False)
     articulation.set_sleep_threshold(0.0)
     return articulation
 
