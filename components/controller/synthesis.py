@@ -111,12 +111,19 @@ class HumanoidFrames:
             sliding 9 mm) until a sole left the floor: seeds 0 and 8, once PhysX had the right
             arm's true collision meshes. The plan's CoM velocity is fed forward, so the
             feedback only has slow errors to remove (encoder offsets).
+        edge_max_correction: (m/s, rad/s) bounds of the measured edge task's correction
+            (its −λe, scaled down as a whole). Every configuration of the plan is balanced
+            quasi-statically, so the servo must not swing the arm: a slip of 10° seen at once
+            asks for 0.34 rad/s at λ = 2/s, and the regrasp scenario's seed 3, leaning 53°
+            over the table, tipped backwards when its lift did that. At 0.05 rad/s the same
+            slip is corrected in 3.4 s.
     """
 
     feet: tuple[str, ...] = ("left_sole_link", "right_sole_link")
     com_axes: tuple[int, ...] = (0, 1, 2)
     sole_gains: tuple[float, float, float, float, float, float] = (0.0, 0.0, 0.0, 0.5, 0.5, 0.5)
     com_gain: float = 0.5
+    edge_max_correction: tuple[float, float] = (0.02, 0.05)
 
     @property
     def sole_tasks(self) -> tuple[tuple[str, str], ...]:
@@ -190,8 +197,13 @@ def _build_role(
             measured=True,
             gain=gains.edge,
             model_pass=model_pass,
+            max_correction=humanoid.edge_max_correction if _is_humanoid(robot) else None,
         ),
     )
+
+
+def _is_humanoid(robot: RobotModel) -> bool:
+    return robot.spec.base == "free_flyer"
 
 
 def _system_tasks(
@@ -199,7 +211,7 @@ def _system_tasks(
 ) -> tuple[Task, ...]:
     if robot.spec.base == "planar":
         return (BaseTrajectoryTask(robot, gain=gains.system, lateral_gain=gains.base_lateral),)
-    if robot.spec.base == "free_flyer":
+    if _is_humanoid(robot):
         feet = tuple(
             FramePoseTask(
                 robot,

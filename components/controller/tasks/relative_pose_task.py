@@ -50,6 +50,16 @@ def as_se3(T: npt.ArrayLike, what: str) -> pin.SE3:
     return pin.SE3(matrix)
 
 
+def _limited(correction: FloatArray, linear: float, angular: float) -> FloatArray:
+    """`correction` (6,) scaled down so that its linear and angular norms are within bounds."""
+    scale = min(
+        1.0,
+        linear / max(float(np.linalg.norm(correction[:3])), 1e-12),
+        angular / max(float(np.linalg.norm(correction[3:])), 1e-12),
+    )
+    return correction * scale if scale < 1.0 else correction
+
+
 class RelativePoseTask(Task):
     """Pose T_target_frame of robot frame `frame` in a target frame; error log(T⁻¹ T*).
 
@@ -69,6 +79,7 @@ class RelativePoseTask(Task):
         measured: bool = False,
         gain: float = 1.0,
         model_pass: ModelPass | None = None,
+        max_correction: tuple[float, float] | None = None,
     ) -> None:
         """Build the task.
 
@@ -83,6 +94,8 @@ class RelativePoseTask(Task):
             gain: λ, in 1/s.
             model_pass: The kinematics pass at q shared with the other pose tasks of the
                 controller; one of its own when None.
+            max_correction: (m/s, rad/s): the feedback −λe is scaled down, as a whole, until
+                its linear and angular norms are within these (None: not limited).
         """
         super().__init__(name, gain)
         self.measured = measured
@@ -97,6 +110,7 @@ class RelativePoseTask(Task):
         self._model_pass = ModelPass(robot.model) if model_pass is None else model_pass
         # λ of the desired rate: the task's gain, or one per row (see `FramePoseTask`)
         self._rate_gain: float | FloatArray = self.gain
+        self._max_correction = max_correction
 
     @property
     def dim(self) -> int:
@@ -127,8 +141,10 @@ class RelativePoseTask(Task):
         if self.measured and self.name in reference.measurements:
             T_current = as_se3(reference.measurements[self.name], self.name)
         terms = compute_se3_error(T_current, T_ref, J_rel, nu_ref)
-        rate = -self._rate_gain * terms.error - terms.feedforward
-        return TaskTerms(terms.error, terms.jacobian, rate)
+        correction = -self._rate_gain * terms.error
+        if self._max_correction is not None:
+            correction = _limited(correction, *self._max_correction)
+        return TaskTerms(terms.error, terms.jacobian, correction - terms.feedforward)
 
     def _model_pose_and_jacobian(
         self, robot: RobotModel, q: FloatArray

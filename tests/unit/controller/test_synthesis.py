@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from components.controller import (
@@ -19,6 +20,7 @@ from components.controller import (
     UnknownEdgeKind,
     build_controller,
 )
+from components.controller.tasks.task import Reference
 
 HOLE = tuple(tuple(r) for r in np.eye(4))
 FRAMES = PartFrames(
@@ -85,3 +87,26 @@ def test_unknown_kind_and_missing_frames_fail_clearly(tiago_robot) -> None:
         build_controller(tiago_robot, "approach")
     with pytest.raises(ControllerError, match="no_such_frame"):
         build_controller(tiago_robot, "approach", PartFrames("no_such_frame", HOLE))
+
+
+def _edge_rate(robot, kind: str, frames: PartFrames, offset: np.ndarray) -> np.ndarray:
+    """The edge task's desired rate at rest with its measurement `offset` (6,) off the plan."""
+    (task,) = build_controller(robot, kind, frames)[1]
+    assert isinstance(task, RelativePoseTask)
+    q = pin.neutral(robot.model)
+    measured = task.compute_model_pose(robot, q) * pin.exp6(offset)
+    reference = Reference(q, np.zeros(robot.model.nv), {task.name: measured})
+    return task.compute_terms(robot, q, reference).desired_rate
+
+
+def test_a_humanoids_servo_corrects_a_large_error_slowly(talos_robot, tiago_robot) -> None:
+    """A 10° slip seen at once must not swing a standing robot's arm (the regrasp scenario's
+    seed 3 tipped backwards): Talos' edge correction is capped; Tiago's is not."""
+    offset = np.array([0.03, 0.0, 0.0, 0.0, 0.17, 0.0])  # 3 cm and 10°
+    frames = PartFrames(object_frame="gripper_left_base_link", T_world_surface=HOLE)
+    rate = _edge_rate(talos_robot, "lift", frames, offset)
+    linear, angular = np.linalg.norm(rate[:3]), np.linalg.norm(rate[3:])
+    assert angular == pytest.approx(0.05, rel=1e-6) and linear < 0.02
+    assert np.linalg.norm(np.cross(rate[:3], offset[:3])) < 1e-9  # the same direction, slower
+    tiago = _edge_rate(tiago_robot, "lift", FRAMES, offset)
+    assert np.linalg.norm(tiago[3:]) > 0.3  # λ = 2/s on 0.17 rad, unlimited
