@@ -1,4 +1,4 @@
-"""Mirrored collision meshes written out mirrored, for PhysX.
+"""Negatively scaled collision meshes written out as mirrored copies, for PhysX.
 
 Talos's right arm reuses the left arm's meshes with ``scale="1 -1 1"``. PhysX (SAPIEN 3.0.3)
 crashes (segfault in `scene.step()`) once such a reflected convex shape touches the table:
