@@ -128,6 +128,7 @@ class _BalanceLog:
     def __init__(self, robot: RobotModel) -> None:
         self.robot = robot
         self.contacts = sole_contacts(robot)
+        self.data = robot.model.createData()
         self.margins: list[float] = []
         self.tilts: list[float] = []
         self.com_xy: list[tuple[float, float]] = []
@@ -146,9 +147,8 @@ class _BalanceLog:
         root = truth.root_pose
         q = self.robot.compose_q((*root.position_m, *root.quaternion_xyzw), q_joints)
         self.margins.append(support_margin(self.robot, q, self.contacts))
-        data = self.robot.model.createData()
-        pin.framesForwardKinematics(self.robot.model, data, q)
-        soles = [data.oMf[self.robot.frame_id(c.frame)] for c in self.contacts]
+        pin.framesForwardKinematics(self.robot.model, self.data, q)
+        soles = [self.data.oMf[self.robot.frame_id(c.frame)] for c in self.contacts]
         self.soles_off = self.soles_off or any(
             T.translation[2] > SOLE_LIFT_M or T.rotation[2, 2] < SOLE_ROLL_COS for T in soles
         )

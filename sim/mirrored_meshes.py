@@ -21,24 +21,33 @@ from sim.errors import SimError
 _STL_RECORD = np.dtype([("normal", "<f4", 3), ("vertices", "<f4", (3, 3)), ("attr", "<u2")])
 
 
-def mirror_binary_stl(source: Path, target: Path, scale: tuple[float, float, float]) -> None:
-    """Write `source` (a binary STL) scaled by `scale` (some components negative) to `target`.
+def read_binary_stl(path: Path) -> tuple[bytes, np.ndarray]:
+    """(80-byte header and count, the triangle records: ``normal``, ``vertices`` (3, 3)).
+
+    Raises:
+        SimError: If `path` is not a binary STL.
+    """
+    data = path.read_bytes()
+    count = int(np.frombuffer(data, "<u4", 1, 80)[0]) if len(data) >= 84 else -1
+    if count < 0 or len(data) != 84 + count * _STL_RECORD.itemsize:
+        raise SimError(f"{path} is not a binary STL (the mirrored collision meshes must be)")
+    return data[:84], np.frombuffer(data, _STL_RECORD, count, 84).copy()
+
+
+def mirror_binary_stl(source: Path, target: Path, scale: tuple[float, ...]) -> None:
+    """Write `source` (a binary STL) scaled by `scale` (3 factors, some negative) to `target`.
 
     Raises:
         SimError: If `source` is not a binary STL.
     """
-    data = source.read_bytes()
-    count = int(np.frombuffer(data, "<u4", 1, 80)[0]) if len(data) >= 84 else -1
-    if count < 0 or len(data) != 84 + count * _STL_RECORD.itemsize:
-        raise SimError(f"{source} is not a binary STL (the mirrored collision meshes must be)")
-    records = np.frombuffer(data, _STL_RECORD, count, 84).copy()
+    header, records = read_binary_stl(source)
     s = np.asarray(scale, dtype=np.float32)
     records["vertices"] *= s
     normals = records["normal"] / s  # normals transform by the inverse transpose
     records["normal"] = normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
     if np.prod(np.sign(s)) < 0:  # an odd number of reflections turns the faces inside out
         records["vertices"] = records["vertices"][:, ::-1]
-    target.write_bytes(data[:84] + records.tobytes())
+    target.write_bytes(header + records.tobytes())
 
 
 def unmirrored_collisions(urdf_text: str, folder: Path) -> str:
@@ -55,7 +64,7 @@ def unmirrored_collisions(urdf_text: str, folder: Path) -> str:
             key = (source, scale)
             if key not in written:
                 written[key] = folder / f"mirrored_{len(written)}_{Path(source).stem}.stl"
-                mirror_binary_stl(Path(source), written[key], scale)  # type: ignore[arg-type]
+                mirror_binary_stl(Path(source), written[key], scale)
             mesh.set("filename", str(written[key]))
             mesh.set("scale", "1 1 1")
     return ET.tostring(root, encoding="unicode")

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from components.robot_model import build_robot_model, talos_spec
-from sim.mirrored_meshes import mirror_binary_stl, unmirrored_collisions
+from sim.mirrored_meshes import mirror_binary_stl, read_binary_stl, unmirrored_collisions
 
 pytestmark = pytest.mark.sim
 ROOT = Path(__file__).resolve().parents[2]
@@ -29,11 +29,7 @@ RESTING_ROOT = ((-0.1297, -0.0352, 0.8901), (0.03234, 0.20623, -0.00205, 0.97797
 
 
 def _triangles(path: Path) -> np.ndarray:
-    data = path.read_bytes()
-    count = int(np.frombuffer(data, "<u4", 1, 80)[0])
-    records = np.frombuffer(data, np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)),
-                                            ("a", "<u2")]), count, 84)  # fmt: skip
-    return records["v"].astype(np.float64)
+    return read_binary_stl(path)[1]["vertices"].astype(np.float64)
 
 
 def _signed_volume(triangles: np.ndarray) -> float:
