@@ -7,26 +7,36 @@ Level k solves, over the command u (nu,),
          lower ≤ u ≤ upper                        (velocity and position limits).
 
 The equality constraints are eliminated instead of stacked: u = u_{k−1} + Z_{k−1} z, where the
-columns of Z_{k−1} are an orthonormal basis of the null space of the levels above (from the
-SVD of A_k Z_{k−1}; directions with a singular value ≤ `rank_tolerance` are not locked, so a
-singular task does not freeze what it cannot move). Each level is then a small QP in z with the
-bounds as general inequalities, solved by PIQP. With ``solver="auto"`` PIQP runs only when the
-unconstrained optimum (closed form from the SVD) violates a bound — it is then the QP's exact
-optimum, so the result is the same up to the QP's tolerance, and much cheaper. The last
-level needs no null space: with damping it is solved by its normal equations.
+columns of Z_{k−1} are an orthonormal basis of the directions the levels above left free. A
+level locks the directions of the row space of A_k Z_{k−1}, found one of two ways:
+
+* Gram route, the usual case: when G = (A_k Z)(A_k Z)ᵀ is provably well conditioned
+  (λ_min(G) ≥ 1/tr((G + μ²I)⁻¹) − μ² ≥ `_WELL_CONDITIONED`, from G + μ²I's Cholesky factor)
+  every row is locked. The damped step comes from that factor, the next basis from a
+  Householder QR of (A_k Z)ᵀ.
+* SVD route, where the level is near singular in the free directions (or undamped): the SVD
+  of A_k Z decides; directions with a singular value ≤ `rank_tolerance` are not locked, so a
+  singular task does not freeze what it cannot move.
+
+The Gram route is taken only where the SVD would lock every row, so both give the same
+optimum (to rounding). Each level is then, if needed, a small QP in z with the bounds as
+general inequalities, solved by PIQP. With ``solver="auto"`` PIQP runs only when the
+unconstrained optimum violates a bound — it is then the QP's exact optimum, so the result is
+the same up to the QP's tolerance, and much cheaper. The last level needs no null space: with
+damping it is solved by its normal equations.
 
 Without active bounds and with μ = 0 the result is the classic recursive pseudo-inverse with
 null-space projectors, u_k = u_{k−1} + (A_k P_{k−1})⁺ (b_k − A_k u_{k−1}).
 
-At 12 variables the arithmetic is a few microseconds; what costs is the number of numpy and
-PIQP calls, so the code below keeps them few (one SVD per level, no stacking, PIQP solvers
-kept in an `HqpWorkspace`), and calls LAPACK through the gufuncs behind `np.linalg.svd` and
-`np.linalg.solve` (`_svd`, `_solve`): the same routines, the same bits, without the ~4 µs of
-argument checks each public function spends. Likewise `x.dot(y)` replaces `x @ y` where x is
-contiguous (C or Fortran order) or a block of columns of a C-ordered array: the same BLAS
-call without the gufunc machinery, ~0.4 µs less each. `@` stays where x can be the
-transpose of such a block (Z.T, U[:, :k].T) or comes from the caller (A): `dot` copies that
-to C order first and so calls the other (transposed) BLAS kernel, which rounds otherwise.
+At 38 variables the arithmetic is a few microseconds; what costs is the number of numpy and
+PIQP calls and LAPACK's SVD on small matrices (~30–80 µs for Talos' 14 × 38 first level,
+against ~25 µs for the Cholesky factor and QR of the Gram route). So the code keeps the calls
+few (no stacking, PIQP solvers kept in an `HqpWorkspace`) and calls LAPACK directly: SciPy's
+wrappers for the Cholesky and QR routines, the gufuncs behind `np.linalg.svd` and
+`np.linalg.solve` for the others (`_svd`, `_solve`: the same routines, the same bits, without
+the ~4 µs of argument checks each public function spends). `x.dot(y)` replaces `x @ y`
+where x is contiguous (C or Fortran order) or a block of columns of a C-ordered array: the
+same BLAS call without the gufunc machinery.
 """
 
 from __future__ import annotations
@@ -40,6 +50,7 @@ import numpy as np
 import numpy.typing as npt
 import piqp
 from numpy.linalg import _umath_linalg
+from scipy.linalg.lapack import get_lapack_funcs
 
 from components.controller.errors import InvalidControllerConfig, ShapeMismatch
 from components.controller.limits import Bounds
@@ -230,6 +241,57 @@ def _rank(s: FloatArray, tolerance: float) -> int:
     return rank
 
 
+# LAPACK's double-precision routines through SciPy's thin f2py wrappers
+_potrf, _trtri, _potrs, _geqrf, _orgqr = get_lapack_funcs(
+    ("potrf", "trtri", "potrs", "geqrf", "orgqr"), dtype=np.float64
+)
+
+# λ_min of a level's Gram matrix from which it takes the Gram route (σ_min ≥ 1e-3, far
+# above any rank_tolerance in use, so the SVD would lock every row as well)
+_WELL_CONDITIONED = 1e-6
+
+
+def _gram_step(
+    AZ: FloatArray, residual: FloatArray, x: FloatArray | None, mu2: float
+) -> tuple[FloatArray, FloatArray] | None:
+    """The Gram route of a damped level: (y, N), or None where the SVD has to decide.
+
+    y = AZᵀ (G + μ²I)⁻¹ (residual + AZ x) is the level's step in z once u's free part x is
+    pulled to zero (the SVD route's formula, pushed through: (AZᵀAZ + μ²I)⁻¹AZᵀ =
+    AZᵀ(AZ AZᵀ + μ²I)⁻¹); N (r, r − m) is an orthonormal basis of AZ's null space.
+    """
+    m, r = AZ.shape
+    if m > r:
+        return None  # more rows than free directions: some cannot be locked
+    damped = AZ @ AZ.T
+    damped.flat[:: m + 1] += mu2
+    L, info = _potrf(damped, lower=1)
+    if info != 0:
+        return None  # not finite
+    L_inv, _ = _trtri(L, lower=1)
+    flat = L_inv.T.ravel()  # a view (L_inv is Fortran-ordered)
+    # tr((G + μ²I)⁻¹) = ||L⁻¹||²_F ≥ 1/λ_min(G + μ²I)
+    if not 1.0 / flat.dot(flat) - mu2 >= _WELL_CONDITIONED:
+        return None
+    rhs = residual if x is None else residual + AZ.dot(x)
+    w, _ = _potrs(L, rhs, lower=1)
+    return AZ.T.dot(w), _null_space(AZ)
+
+
+def _null_space(AZ: FloatArray) -> FloatArray:
+    """Orthonormal basis (r, r − m) of the null space of AZ (m, r), of full row rank m.
+
+    The last columns of Q in the Householder QR of AZᵀ. DORGQR builds all of Q from the m
+    reflectors DGEQRF leaves in the first m columns (what the others hold is overwritten).
+    """
+    m, r = AZ.shape
+    work = np.empty((r, r), order="F")
+    work[:, :m] = AZ.T
+    _, tau, _, _ = _geqrf(work[:, :m], overwrite_a=1)  # in place: a Fortran block
+    Q, _, _ = _orgqr(work, tau, overwrite_a=1)
+    return Q[:, m:]
+
+
 class _Context(NamedTuple):
     """What every level of one solve shares."""
 
@@ -272,7 +334,8 @@ def _solve_level(
     context: _Context,
     last: bool,
 ) -> _LevelStep:
-    """One level: closed form, then PIQP if that leaves the bounds (or always, ``piqp``).
+    """One level: closed form (Gram or SVD route), then PIQP if that leaves the bounds (or
+    always, ``piqp``).
 
     With damping, the optimum of ||AZ z − residual||² + μ²||u + Z z||² is u_new = u_⊥ +
     Z V_k (s ⊙ (U_kᵀ residual + s ⊙ V_kᵀ x) / (s² + μ²)), from AZ = U diag(s) Vᵀ (k = len(s)),
@@ -292,6 +355,10 @@ def _solve_level(
         z = _solve(H, rhs if x is None else rhs - mu2 * x)
         candidate = u + (z if Z is None else Z.dot(z))
         rank, next_free = min(AZ.shape), _Free(np.empty((u.shape[0], 0)), True)
+    elif mu2 > 0.0 and (gram := _gram_step(AZ, residual, x, mu2)) is not None:
+        y, N = gram  # every row locked: the damped pull of u's free part to zero is complete
+        candidate = _locked_part(u, x, Z) + (y if Z is None else Z.dot(y))
+        rank, next_free = AZ.shape[0], _Free(N if Z is None else Z @ N, True)
     else:
         U, s, Vt = _svd(AZ)
         k = s.shape[0]
@@ -302,8 +369,7 @@ def _solve_level(
             if x is not None:
                 Ut_b = Ut_b + s * Vt[:k].dot(x)
             step = W[:, :k].dot(s / (s * s + mu2) * Ut_b)
-            u_perp = u if x is None else (u - x if Z is None else u - Z.dot(x))
-            candidate = u_perp + step
+            candidate = _locked_part(u, x, Z) + step
             orthogonal = rank == k
         else:
             candidate = u + W[:, :rank].dot(Ut_b[:rank] / s[:rank])
@@ -317,6 +383,13 @@ def _solve_level(
     candidate = u + (z if Z is None else Z.dot(z))
     candidate = np.minimum(np.maximum(candidate, context.bounds.lower), context.bounds.upper)
     return _LevelStep(candidate, _Free(next_free.Z, False), rank, True, z_qp is not None)
+
+
+def _locked_part(u: FloatArray, x: FloatArray | None, Z: FloatArray | None) -> FloatArray:
+    """u_⊥ = u − Z x, u's component in the locked directions (x = Zᵀu, None for zero)."""
+    if x is None:
+        return u
+    return u - x if Z is None else u - Z.dot(x)
 
 
 def _solve_qp(

@@ -99,6 +99,53 @@ def test_damping_bounds_a_singular_level(rng) -> None:
     assert np.all(np.isfinite(result.u)) and np.linalg.norm(result.u) < 10.0
 
 
+def test_the_gram_route_gives_the_svd_routes_optimum(rng, monkeypatch) -> None:
+    """The Gram route (Cholesky + QR) is a cheaper way to the same optimum, bounds or not."""
+    from components.controller import hqp
+
+    config = HqpConfig(damping=1e-3)
+    problems = []
+    for rows in [(3, 4, 5), (6, 6), (2, 3, 3, 3), (12, 1)]:
+        for _ in range(5):
+            lower, upper = -rng.uniform(0.05, 0.5, NU), rng.uniform(0.05, 0.5, NU)
+            outside = rng.random(NU) < 0.15  # u starts off zero, and QPs run above the last
+            lower[outside], upper[outside] = 0.1, 0.3
+            problems.append(([HqpLevel(5.0 * A, 5.0 * b) for A, b in _levels(rng, rows)],
+                             Bounds(lower, upper)))  # fmt: skip
+            # wide bounds but one joint's above zero: closed forms from a u off zero
+            lower, upper = np.full(NU, -100.0), np.full(NU, 100.0)
+            lower[rng.integers(NU)] = 0.1
+            problems.append((_levels(rng, rows), Bounds(lower, upper)))
+    gram = [solve_hqp(levels, bounds, config) for levels, bounds in problems]
+    monkeypatch.setattr(hqp, "_WELL_CONDITIONED", np.inf)  # every level takes the SVD
+    svd = [solve_hqp(levels, bounds, config) for levels, bounds in problems]
+    for a, b in zip(gram, svd, strict=True):
+        assert a.ranks == b.ranks and a.qp_solves == b.qp_solves
+        # closed forms agree to rounding; PIQP's optimum (eps_abs 1e-9), posed over another
+        # basis of the same free directions, to its tolerance
+        np.testing.assert_allclose(a.u, b.u, atol=1e-7 if a.qp_solves else 1e-11)
+
+
+def test_a_near_singular_level_is_left_to_the_svd(rng, monkeypatch) -> None:
+    """Two rows ~1e-5 apart: the Gram route cannot prove them independent; the SVD decides."""
+    from components.controller import hqp
+
+    calls = []
+    svd = hqp._svd
+    monkeypatch.setattr(hqp, "_svd", lambda a: calls.append(a.shape) or svd(a))
+    levels = _levels(rng, (3, 4, 5))
+    solve_hqp(levels, _unbounded(), HqpConfig(damping=1e-3))
+    assert calls == []  # random levels are well conditioned: no SVD at all
+    A1 = levels[0].A.copy()
+    A1[2] = A1[1] + 1e-5 * rng.standard_normal(NU)
+    levels[0] = HqpLevel(A1, levels[0].b)
+    result = solve_hqp(levels, _unbounded(), HqpConfig(damping=1e-3))
+    assert calls == [(3, NU)]
+    assert result.ranks[0] == 3  # σ_min ~ 1e-5 > rank_tolerance: locked, damped
+    result = solve_hqp(levels, _unbounded(), HqpConfig(damping=1e-3, rank_tolerance=1e-4))
+    assert result.ranks[0] == 2
+
+
 def test_shape_mismatch_is_reported() -> None:
     from components.controller.errors import ControllerError
 
