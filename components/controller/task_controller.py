@@ -46,8 +46,23 @@ class _TaskRows(NamedTuple):
     task: Task
     rows: slice  # in the level's (A, b)
     weights: FloatArray | None  # (m,); None when every weight is 1 (nothing to multiply)
-    linear_rows: tuple[int, ...]
-    angular_rows: tuple[int, ...]
+    linear_rows: slice | tuple[int, ...]  # a slice where the rows are consecutive
+    angular_rows: slice | tuple[int, ...]
+
+
+def _as_slice(rows: tuple[int, ...]) -> slice | tuple[int, ...]:
+    """`rows` as a slice when they are consecutive (every task's are, so far), else as is."""
+    start = rows[0] if rows else 0
+    if rows == tuple(range(start, start + len(rows))):
+        return slice(start, start + len(rows))
+    return rows
+
+
+def _norm(values: list[float], rows: slice | tuple[int, ...]) -> float:
+    """Euclidean norm of values[rows]."""
+    if isinstance(rows, slice):
+        return math.hypot(*values[rows])
+    return math.hypot(*[values[i] for i in rows])
 
 
 def _level_layout(level: Sequence[Task]) -> tuple[int, tuple[_TaskRows, ...]]:
@@ -60,8 +75,8 @@ def _level_layout(level: Sequence[Task]) -> tuple[int, tuple[_TaskRows, ...]]:
                 task,
                 slice(start, start + task.dim),
                 None if np.all(weights == 1.0) else weights,
-                tuple(task.linear_rows),
-                tuple(task.angular_rows),
+                _as_slice(tuple(task.linear_rows)),
+                _as_slice(tuple(task.angular_rows)),
             )
         )
         start += task.dim
@@ -290,14 +305,13 @@ class TaskController:
         out = []
         for (k, task, t), entry in zip(terms, self._entries, strict=True):
             e = t.error.tolist()
-            # list comprehensions: faster than generators at this size, the same sums
             out.append(
                 TaskError(
                     task.name,
                     k,
                     tuple(e),
-                    math.sqrt(sum([e[i] * e[i] for i in entry.linear_rows])),
-                    math.sqrt(sum([e[i] * e[i] for i in entry.angular_rows])),
+                    _norm(e, entry.linear_rows),
+                    _norm(e, entry.angular_rows),
                     "measured" if task.name in measured else "model",
                 )
             )

@@ -35,19 +35,26 @@ class ComTask(Task):
         super().__init__(name, gain)
         if not axes or any(a not in (0, 1, 2) for a in axes) or len(set(axes)) != len(axes):
             raise InvalidControllerConfig(f"task {name!r}: axes must be distinct in 0..2: {axes}")
-        self._axes = np.array(axes, dtype=np.intp)  # for take: cheaper than a list index
+        # a slice where the axes are consecutive (the usual (0, 1)): a view, not a copy
+        first = axes[0]
+        consecutive = tuple(axes) == tuple(range(first, first + len(axes)))
+        self._axes: slice | npt.NDArray[np.intp] = (
+            slice(first, first + len(axes)) if consecutive else np.array(axes, dtype=np.intp)
+        )
+        self._dim = len(axes)
         self._data = robot.model.createData()
 
     @property
     def dim(self) -> int:
-        return len(self._axes)
+        return self._dim
 
     def compute_terms(self, robot: RobotModel, q: FloatArray, reference: Reference) -> TaskTerms:
         """Error, Jacobian (−J_com) and desired rate."""
         model, data, axes = robot.model, self._data, self._axes
         pin.centerOfMass(model, data, reference.q, reference.v)
-        com_ref = data.com[0].take(axes)
-        feedforward = data.vcom[0].take(axes)
+        # copies: data.com[0] is a view of pinocchio's vector, which the Jacobian rewrites
+        com_ref = data.com[0][axes].copy()
+        feedforward = data.vcom[0][axes].copy()
         J_com = pin.jacobianCenterOfMass(model, data, q)  # also computes data.com[0] at q
-        error = com_ref - data.com[0].take(axes)
-        return TaskTerms(error, -J_com.take(axes, axis=0), -self.gain * error - feedforward)
+        error = com_ref - data.com[0][axes]
+        return TaskTerms(error, -J_com[axes], -self.gain * error - feedforward)

@@ -8,6 +8,8 @@ Jacobian comes from the model — so its error does not see the base localisatio
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
@@ -52,10 +54,11 @@ def as_se3(T: npt.ArrayLike, what: str) -> pin.SE3:
 
 def _limited(correction: FloatArray, linear: float, angular: float) -> FloatArray:
     """`correction` (6,) scaled down so that its linear and angular norms are within bounds."""
+    c = correction.tolist()  # math on six floats: a tenth of np.linalg.norm's cost
     scale = min(
         1.0,
-        linear / max(float(np.linalg.norm(correction[:3])), 1e-12),
-        angular / max(float(np.linalg.norm(correction[3:])), 1e-12),
+        linear / max(math.hypot(c[0], c[1], c[2]), 1e-12),
+        angular / max(math.hypot(c[3], c[4], c[5]), 1e-12),
     )
     return correction * scale if scale < 1.0 else correction
 
