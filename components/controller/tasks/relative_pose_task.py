@@ -27,8 +27,6 @@ from components.robot_model import RobotModel
 FloatArray = npt.NDArray[np.float64]
 
 _LOCAL = pin.ReferenceFrame.LOCAL
-_ZERO_TWIST = np.zeros(6)
-_ZERO_TWIST.flags.writeable = False
 
 
 def resolve_frame(robot: RobotModel, name: str) -> int:
@@ -106,9 +104,9 @@ class RelativePoseTask(Task):
         self.relative_to = relative_to
         self._frame_id = resolve_frame(robot, frame)
         self._target_id = None if relative_to is None else resolve_frame(robot, relative_to)
-        self._T_world_target = (
-            pin.SE3.Identity() if T_world_target is None else as_se3(T_world_target, name)
-        )
+        # None for the world itself (a sole, an end effector): its pose needs no change of frame
+        self._T_world_target = None if T_world_target is None else as_se3(T_world_target, name)
+        self._fixed: tuple[bytes, pin.SE3] | None = None  # the last fixed reference converted
         self._data = robot.model.createData()  # for the reference pass (q_ref, v_ref)
         self._model_pass = ModelPass(robot.model) if model_pass is None else model_pass
         # λ of the desired rate: the task's gain, or one per row (see `FramePoseTask`)
@@ -133,7 +131,7 @@ class RelativePoseTask(Task):
         # updateFramePlacement returns the placement: cheaper than reading data.oMf[id]
         T_world_frame = pin.updateFramePlacement(robot.model, data, self._frame_id)
         if self._target_id is None:
-            return self._T_world_target.actInv(T_world_frame)
+            return self._in_target(T_world_frame)
         return pin.updateFramePlacement(robot.model, data, self._target_id).actInv(T_world_frame)
 
     def compute_terms(self, robot: RobotModel, q: FloatArray, reference: Reference) -> TaskTerms:
@@ -147,6 +145,8 @@ class RelativePoseTask(Task):
         correction = -self._rate_gain * terms.error
         if self._max_correction is not None:
             correction = _limited(correction, *self._max_correction)
+        if terms.feedforward is None:  # a fixed reference
+            return TaskTerms(terms.error, terms.jacobian, correction)
         return TaskTerms(terms.error, terms.jacobian, correction - terms.feedforward)
 
     def _model_pose_and_jacobian(
@@ -156,23 +156,40 @@ class RelativePoseTask(Task):
         J_a = pin.getFrameJacobian(model, data, self._frame_id, _LOCAL)
         T_world_a = pin.updateFramePlacement(model, data, self._frame_id)
         if self._target_id is None:
-            return self._T_world_target.actInv(T_world_a), J_a
+            return self._in_target(T_world_a), J_a
         J_b = pin.getFrameJacobian(model, data, self._target_id, _LOCAL)
         T_b_a = pin.updateFramePlacement(model, data, self._target_id).actInv(T_world_a)
         return T_b_a, relative_body_jacobian(T_b_a.inverse(), J_a, J_b)
 
     def _reference_pose_and_velocity(
         self, robot: RobotModel, reference: Reference
-    ) -> tuple[pin.SE3, FloatArray]:
+    ) -> tuple[pin.SE3, FloatArray | None]:
+        """T*(t) and its body velocity, None for a fixed reference (it does not move)."""
         fixed = reference.fixed.get(self.name)
         if fixed is not None:  # held where it is, not on the plan
-            return as_se3(fixed, self.name), _ZERO_TWIST
+            return self._fixed_reference(fixed), None
         model, data = robot.model, self._data
         pin.forwardKinematics(model, data, reference.q, reference.v)
         T_world_a = pin.updateFramePlacement(model, data, self._frame_id)
         nu_a = pin.getFrameVelocity(model, data, self._frame_id, _LOCAL).vector
         if self._target_id is None:
-            return self._T_world_target.actInv(T_world_a), nu_a
+            return self._in_target(T_world_a), nu_a
         T_b_a = pin.updateFramePlacement(model, data, self._target_id).actInv(T_world_a)
         nu_b = pin.getFrameVelocity(model, data, self._target_id, _LOCAL).vector
         return T_b_a, relative_body_velocity(T_b_a.inverse(), nu_a, nu_b)
+
+    def _in_target(self, T_world_a: pin.SE3) -> pin.SE3:
+        """A world pose in the world-fixed target frame."""
+        return T_world_a if self._T_world_target is None else self._T_world_target.actInv(T_world_a)
+
+    def _fixed_reference(self, fixed: npt.ArrayLike) -> pin.SE3:
+        """`fixed` as an SE3, converted once while it stays the same (a sole's, for a plan).
+
+        A cache, not state: the conversion of the same 16 numbers is the same SE3.
+        """
+        if isinstance(fixed, pin.SE3):
+            return fixed
+        key = np.asarray(fixed, dtype=np.float64).tobytes()
+        if self._fixed is None or self._fixed[0] != key:
+            self._fixed = (key, as_se3(fixed, self.name))
+        return self._fixed[1]

@@ -17,16 +17,20 @@ class Se3ErrorTerms(NamedTuple):
     Attributes:
         error: (v, ω) screw moving T to T* in unit time, (6,), m and rad.
         jacobian: ∂e/∂q, (6, nv).
-        feedforward: ∂e/∂t at fixed q, (6,), m/s and rad/s.
+        feedforward: ∂e/∂t at fixed q, (6,), m/s and rad/s; None for a reference that does
+            not move (zero).
     """
 
     error: FloatArray
     jacobian: FloatArray
-    feedforward: FloatArray
+    feedforward: FloatArray | None
 
 
 def compute_se3_error(
-    T_current: pin.SE3, T_reference: pin.SE3, J_current: FloatArray, nu_reference: FloatArray
+    T_current: pin.SE3,
+    T_reference: pin.SE3,
+    J_current: FloatArray,
+    nu_reference: FloatArray | None,
 ) -> Se3ErrorTerms:
     """Error e = log6(T⁻¹ T*) with its Jacobian and feed-forward.
 
@@ -40,14 +44,16 @@ def compute_se3_error(
         T_current: Current value T(q).
         T_reference: Reference T*(t).
         J_current: Body (local-frame) Jacobian of T(q) w.r.t. v, (6, nv).
-        nu_reference: Body velocity of T*(t) in its own frame, (6,), m/s and rad/s.
+        nu_reference: Body velocity of T*(t) in its own frame, (6,), m/s and rad/s; None for
+            a reference that does not move.
     """
     M = T_current.actInv(T_reference)
     Jlog = pin.Jlog6(M)
     error = pin.log6(M).vector
     # .dot on the (C-ordered) 6x6 products: the BLAS call of @ without its gufunc overhead
     jacobian = (-Jlog).dot(M.inverse().action @ J_current)
-    return Se3ErrorTerms(error, jacobian, Jlog.dot(nu_reference))
+    feedforward = None if nu_reference is None else Jlog.dot(nu_reference)
+    return Se3ErrorTerms(error, jacobian, feedforward)
 
 
 def relative_body_jacobian(T_a_b: pin.SE3, J_a: FloatArray, J_b: FloatArray) -> FloatArray:
