@@ -19,7 +19,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -31,6 +31,7 @@ from components.controller.tasks import (
     FramePoseTask,
     ModelPass,
     PostureTask,
+    ReferencePass,
     RelativePoseTask,
     Task,
 )
@@ -160,11 +161,12 @@ def build_controller(
     if part_kind not in EDGE_KIND_ROLES:
         raise UnknownEdgeKind(part_kind, EDGE_KIND_ROLES)
     levels = []
-    model_pass = ModelPass(robot.model)  # one kinematics pass at q for all the pose tasks
+    # one kinematics pass at q and one at the plan's (q_ref, v_ref) for all the tasks
+    passes = _Passes(ModelPass(robot.model), ReferencePass(robot.model))
     for role in EDGE_KIND_ROLES[part_kind]:
         if open_loop and role in (GRIPPER_IN_HANDLE, OBJECT_IN_SURFACE):
             continue
-        level = _build_role(robot, role, frames, gains, humanoid, model_pass)
+        level = _build_role(robot, role, frames, gains, humanoid, passes)
         if level:
             levels.append(level)
     return tuple(levels)
@@ -176,12 +178,12 @@ def _build_role(
     frames: PartFrames,
     gains: SynthesisGains,
     humanoid: HumanoidFrames,
-    model_pass: ModelPass,
+    passes: _Passes,
 ) -> tuple[Task, ...]:
     if role == "posture":
         return (PostureTask(robot, gain=gains.posture),)
     if role == "system":
-        return _system_tasks(robot, gains, humanoid, model_pass)
+        return _system_tasks(robot, gains, humanoid, passes)
     if role == GRIPPER_IN_HANDLE:
         frame, target, what = frames.gripper_frame, frames.T_world_handle, "gripper/handle"
     else:
@@ -196,10 +198,18 @@ def _build_role(
             T_world_target=_matrix(target),
             measured=True,
             gain=gains.edge,
-            model_pass=model_pass,
+            model_pass=passes.model,
             max_correction=humanoid.edge_max_correction if _is_humanoid(robot) else None,
+            reference_pass=passes.reference,
         ),
     )
+
+
+class _Passes(NamedTuple):
+    """The kinematics passes a part's tasks share."""
+
+    model: ModelPass  # at q
+    reference: ReferencePass  # at the plan's (q_ref, v_ref)
 
 
 def _is_humanoid(robot: RobotModel) -> bool:
@@ -207,7 +217,7 @@ def _is_humanoid(robot: RobotModel) -> bool:
 
 
 def _system_tasks(
-    robot: RobotModel, gains: SynthesisGains, humanoid: HumanoidFrames, model_pass: ModelPass
+    robot: RobotModel, gains: SynthesisGains, humanoid: HumanoidFrames, passes: _Passes
 ) -> tuple[Task, ...]:
     if robot.spec.base == "planar":
         return (BaseTrajectoryTask(robot, gain=gains.system, lateral_gain=gains.base_lateral),)
@@ -218,11 +228,19 @@ def _system_tasks(
                 task_name,
                 frame,
                 row_gains=humanoid.sole_gains,
-                model_pass=model_pass,
+                model_pass=passes.model,
+                reference_pass=passes.reference,
             )
             for task_name, frame in humanoid.sole_tasks
         )
-        return (*feet, ComTask(robot, axes=humanoid.com_axes, gain=humanoid.com_gain))
+        com = ComTask(
+            robot,
+            axes=humanoid.com_axes,
+            gain=humanoid.com_gain,
+            model_pass=passes.model,
+            reference_pass=passes.reference,
+        )
+        return (*feet, com)
     return ()
 
 

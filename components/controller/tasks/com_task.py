@@ -7,10 +7,13 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from components.controller.errors import InvalidControllerConfig
+from components.controller.tasks.model_pass import ModelPass, ReferencePass
 from components.controller.tasks.task import Reference, Task, TaskTerms
 from components.robot_model import RobotModel
 
 FloatArray = npt.NDArray[np.float64]
+
+_VELOCITY = pin.KinematicLevel.VELOCITY
 
 
 class ComTask(Task):
@@ -23,6 +26,8 @@ class ComTask(Task):
         *,
         axes: tuple[int, ...] = (0, 1, 2),
         gain: float = 1.0,
+        model_pass: ModelPass | None = None,
+        reference_pass: ReferencePass | None = None,
     ) -> None:
         """Build the task.
 
@@ -31,6 +36,9 @@ class ComTask(Task):
             name: Task name.
             axes: World axes controlled (0 = x, 1 = y, 2 = z); (0, 1) for balance only.
             gain: λ, in 1/s.
+            model_pass: The kinematics pass at q shared with the controller's pose tasks;
+                one of its own when None.
+            reference_pass: The pass at (q_ref, v_ref) shared likewise.
         """
         super().__init__(name, gain)
         if not axes or any(a not in (0, 1, 2) for a in axes) or len(set(axes)) != len(axes):
@@ -42,7 +50,10 @@ class ComTask(Task):
             slice(first, first + len(axes)) if consecutive else np.array(axes, dtype=np.intp)
         )
         self._dim = len(axes)
-        self._data = robot.model.createData()
+        self._model_pass = ModelPass(robot.model) if model_pass is None else model_pass
+        self._reference_pass = (
+            ReferencePass(robot.model) if reference_pass is None else reference_pass
+        )
 
     @property
     def dim(self) -> int:
@@ -50,11 +61,12 @@ class ComTask(Task):
 
     def compute_terms(self, robot: RobotModel, q: FloatArray, reference: Reference) -> TaskTerms:
         """Error, Jacobian (−J_com) and desired rate."""
-        model, data, axes = robot.model, self._data, self._axes
-        pin.centerOfMass(model, data, reference.q, reference.v)
-        # copies: data.com[0] is a view of pinocchio's vector, which the Jacobian rewrites
-        com_ref = data.com[0][axes].copy()
-        feedforward = data.vcom[0][axes].copy()
-        J_com = pin.jacobianCenterOfMass(model, data, q)  # also computes data.com[0] at q
+        model, axes = robot.model, self._axes
+        planned = self._reference_pass.at(reference.q, reference.v)
+        pin.centerOfMass(model, planned, _VELOCITY, False)  # from the pass's kinematics
+        com_ref = planned.com[0][axes].copy()  # copies: views of pinocchio's vectors
+        feedforward = planned.vcom[0][axes].copy()
+        data = self._model_pass.at(q)
+        J_com = pin.jacobianCenterOfMass(model, data, True)  # also data.com[0], at q
         error = com_ref - data.com[0][axes]
         return TaskTerms(error, -J_com[axes], -self.gain * error - feedforward)

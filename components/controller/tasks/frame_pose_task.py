@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from components.controller.errors import InvalidControllerConfig
-from components.controller.tasks.model_pass import ModelPass
+from components.controller.tasks.model_pass import ModelPass, ReferencePass
 from components.controller.tasks.relative_pose_task import RelativePoseTask
 from components.robot_model import RobotModel
 
@@ -28,6 +28,7 @@ class FramePoseTask(RelativePoseTask):
         gain: float = 1.0,
         row_gains: tuple[float, float, float, float, float, float] | None = None,
         model_pass: ModelPass | None = None,
+        reference_pass: ReferencePass | None = None,
     ) -> None:
         """Build the task.
 
@@ -39,8 +40,16 @@ class FramePoseTask(RelativePoseTask):
             row_gains: λ of each row, in 1/s (x, y, z, rx, ry, rz in the frame).
             model_pass: The kinematics pass at q shared with the controller's other pose
                 tasks; one of its own when None.
+            reference_pass: The pass at (q_ref, v_ref) shared likewise.
         """
-        super().__init__(robot, name, frame, gain=gain, model_pass=model_pass)
+        super().__init__(
+            robot,
+            name,
+            frame,
+            gain=gain,
+            model_pass=model_pass,
+            reference_pass=reference_pass,
+        )
         if row_gains is not None:
             gains = np.asarray(row_gains, dtype=np.float64)
             if gains.shape != (6,) or not np.all(np.isfinite(gains)) or np.any(gains < 0.0):

@@ -1,4 +1,4 @@
-"""One joint-Jacobian pass of the model at q, shared by the pose tasks of one controller.
+"""One kinematics pass at q and one at the plan's (q_ref, v_ref), shared by a controller's tasks.
 
 A humanoid's controller has several pose tasks at the same q (both soles, the edge task), and
 a measured task is asked for its model pose (to carry the measurement to now) and then for its
@@ -6,6 +6,11 @@ terms at the same q. Each used to run `computeJointJacobians` on its own data; t
 one pass. The pass is a cache, not state: a hit leaves in `data` exactly what a new pass at
 the same q would (every joint placement and Jacobian column is overwritten by a pass), and a
 frame's placement and Jacobian read from it are bit for bit those of a pass of its own.
+The CoM task reads its Jacobian from the same pass (`pin.jacobianCenterOfMass` on its data:
+the joint Jacobians it rewrites are the values the pass computed, bit for bit).
+
+Likewise the reference: the plan's pose and velocity of every frame, and the plan's CoM,
+come from one `forwardKinematics(q_ref, v_ref)` per tick (`ReferencePass`).
 """
 
 from __future__ import annotations
@@ -38,5 +43,25 @@ class ModelPass:
         key = q.tobytes()
         if key != self._key:
             pin.computeJointJacobians(self._model, self._data, q)
+            self._key = key
+        return self._data
+
+
+class ReferencePass:
+    """The data of `pin.forwardKinematics` at the last (q_ref, v_ref) asked for."""
+
+    def __init__(self, model: pin.Model) -> None:
+        self._model = model
+        self._data = model.createData()
+        self._key: tuple[bytes, bytes] | None = None
+
+    def at(self, q: FloatArray, v: FloatArray) -> pin.Data:
+        """The model's data with joint placements and velocities at (q, v).
+
+        Read it at once: the next call with other values overwrites it.
+        """
+        key = (q.tobytes(), v.tobytes())
+        if key != self._key:
+            pin.forwardKinematics(self._model, self._data, q, v)
             self._key = key
         return self._data

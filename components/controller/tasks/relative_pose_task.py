@@ -15,7 +15,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from components.controller.errors import ShapeMismatch, UnknownTaskFrame
-from components.controller.tasks.model_pass import ModelPass
+from components.controller.tasks.model_pass import ModelPass, ReferencePass
 from components.controller.tasks.se3_error import (
     compute_se3_error,
     relative_body_jacobian,
@@ -81,6 +81,7 @@ class RelativePoseTask(Task):
         gain: float = 1.0,
         model_pass: ModelPass | None = None,
         max_correction: tuple[float, float] | None = None,
+        reference_pass: ReferencePass | None = None,
     ) -> None:
         """Build the task.
 
@@ -97,6 +98,8 @@ class RelativePoseTask(Task):
                 controller; one of its own when None.
             max_correction: (m/s, rad/s): the feedback −λe is scaled down, as a whole, until
                 its linear and angular norms are within these (None: not limited).
+            reference_pass: The kinematics pass at (q_ref, v_ref) shared with the other
+                tasks; one of its own when None.
         """
         super().__init__(name, gain)
         self.measured = measured
@@ -107,8 +110,10 @@ class RelativePoseTask(Task):
         # None for the world itself (a sole, an end effector): its pose needs no change of frame
         self._T_world_target = None if T_world_target is None else as_se3(T_world_target, name)
         self._fixed: tuple[bytes, pin.SE3] | None = None  # the last fixed reference converted
-        self._data = robot.model.createData()  # for the reference pass (q_ref, v_ref)
         self._model_pass = ModelPass(robot.model) if model_pass is None else model_pass
+        self._reference_pass = (
+            ReferencePass(robot.model) if reference_pass is None else reference_pass
+        )
         # λ of the desired rate: the task's gain, or one per row (see `FramePoseTask`)
         self._rate_gain: float | FloatArray = self.gain
         self._max_correction = max_correction
@@ -168,8 +173,7 @@ class RelativePoseTask(Task):
         fixed = reference.fixed.get(self.name)
         if fixed is not None:  # held where it is, not on the plan
             return self._fixed_reference(fixed), None
-        model, data = robot.model, self._data
-        pin.forwardKinematics(model, data, reference.q, reference.v)
+        model, data = robot.model, self._reference_pass.at(reference.q, reference.v)
         T_world_a = pin.updateFramePlacement(model, data, self._frame_id)
         nu_a = pin.getFrameVelocity(model, data, self._frame_id, _LOCAL).vector
         if self._target_id is None:
