@@ -11,8 +11,8 @@ from components.controller.limits import Bounds
 NU = 13
 
 
-def _levels(rng: np.random.Generator, rows=(3, 4, 5)) -> list[HqpLevel]:
-    return [HqpLevel(rng.standard_normal((m, NU)), rng.standard_normal(m)) for m in rows]
+def _levels(rng: np.random.Generator, rows=(3, 4, 5), nu: int = NU) -> list[HqpLevel]:
+    return [HqpLevel(rng.standard_normal((m, nu)), rng.standard_normal(m)) for m in rows]
 
 
 def _unbounded() -> Bounds:
@@ -103,23 +103,31 @@ def test_the_gram_route_gives_the_svd_routes_optimum(rng, monkeypatch) -> None:
     """The Gram route (Cholesky + QR) is a cheaper way to the same optimum, bounds or not."""
     from components.controller import hqp
 
-    config = HqpConfig(damping=1e-3)
+    nu, config = 30, HqpConfig(damping=1e-3)  # levels of >= 8 rows take the Gram route
     problems = []
-    for rows in [(3, 4, 5), (6, 6), (2, 3, 3, 3), (12, 1)]:
+    # the last level as long as a posture: a short one's normal equations (κ ~ |a|²/μ²)
+    # would amplify the rounding of either route's basis to ~1e-9
+    for rows in [(8, 9, 30), (10, 8, 30), (12, 8, 4, 30), (14, 1, 30)]:
         for _ in range(5):
-            lower, upper = -rng.uniform(0.05, 0.5, NU), rng.uniform(0.05, 0.5, NU)
-            outside = rng.random(NU) < 0.15  # u starts off zero, and QPs run above the last
+            lower, upper = -rng.uniform(0.05, 0.5, nu), rng.uniform(0.05, 0.5, nu)
+            outside = rng.random(nu) < 0.15  # u starts off zero, and QPs run above the last
             lower[outside], upper[outside] = 0.1, 0.3
-            problems.append(([HqpLevel(5.0 * A, 5.0 * b) for A, b in _levels(rng, rows)],
+            problems.append(([HqpLevel(5.0 * A, 5.0 * b) for A, b in _levels(rng, rows, nu)],
                              Bounds(lower, upper)))  # fmt: skip
             # wide bounds but one joint's above zero: closed forms from a u off zero
-            lower, upper = np.full(NU, -100.0), np.full(NU, 100.0)
-            lower[rng.integers(NU)] = 0.1
-            problems.append((_levels(rng, rows), Bounds(lower, upper)))
+            lower, upper = np.full(nu, -100.0), np.full(nu, 100.0)
+            lower[rng.integers(nu)] = 0.1
+            problems.append((_levels(rng, rows, nu), Bounds(lower, upper)))
+    svd_calls: list[tuple[int, ...]] = []
+    svd = hqp._svd
+    monkeypatch.setattr(hqp, "_svd", lambda a: svd_calls.append(a.shape) or svd(a))
     gram = [solve_hqp(levels, bounds, config) for levels, bounds in problems]
+    assert all(m < 8 for m, _ in svd_calls)  # every level of 8 rows or more took the Gram route
     monkeypatch.setattr(hqp, "_WELL_CONDITIONED", np.inf)  # every level takes the SVD
-    svd = [solve_hqp(levels, bounds, config) for levels, bounds in problems]
-    for a, b in zip(gram, svd, strict=True):
+    svd_calls.clear()
+    by_svd = [solve_hqp(levels, bounds, config) for levels, bounds in problems]
+    assert any(m >= 8 for m, _ in svd_calls)
+    for a, b in zip(gram, by_svd, strict=True):
         assert a.ranks == b.ranks and a.qp_solves == b.qp_solves
         # closed forms agree to rounding; PIQP's optimum (eps_abs 1e-9), posed over another
         # basis of the same free directions, to its tolerance
@@ -133,17 +141,19 @@ def test_a_near_singular_level_is_left_to_the_svd(rng, monkeypatch) -> None:
     calls = []
     svd = hqp._svd
     monkeypatch.setattr(hqp, "_svd", lambda a: calls.append(a.shape) or svd(a))
-    levels = _levels(rng, (3, 4, 5))
-    solve_hqp(levels, _unbounded(), HqpConfig(damping=1e-3))
-    assert calls == []  # random levels are well conditioned: no SVD at all
+    nu = 20
+    levels = _levels(rng, (8, 9, 2), nu)
+    solve_hqp(levels, Bounds(np.full(nu, -np.inf), np.full(nu, np.inf)), HqpConfig())
+    assert calls == []  # random levels are well conditioned; the 2 rows are the last level
     A1 = levels[0].A.copy()
-    A1[2] = A1[1] + 1e-5 * rng.standard_normal(NU)
+    A1[2] = A1[1] + 1e-5 * rng.standard_normal(nu)
     levels[0] = HqpLevel(A1, levels[0].b)
-    result = solve_hqp(levels, _unbounded(), HqpConfig(damping=1e-3))
-    assert calls == [(3, NU)]
-    assert result.ranks[0] == 3  # σ_min ~ 1e-5 > rank_tolerance: locked, damped
-    result = solve_hqp(levels, _unbounded(), HqpConfig(damping=1e-3, rank_tolerance=1e-4))
-    assert result.ranks[0] == 2
+    unbounded = Bounds(np.full(nu, -np.inf), np.full(nu, np.inf))
+    result = solve_hqp(levels, unbounded, HqpConfig(damping=1e-3))
+    assert calls == [(8, nu)]
+    assert result.ranks[0] == 8  # σ_min ~ 1e-5 > rank_tolerance: locked, damped
+    result = solve_hqp(levels, unbounded, HqpConfig(damping=1e-3, rank_tolerance=1e-4))
+    assert result.ranks[0] == 7
 
 
 def test_shape_mismatch_is_reported() -> None:
