@@ -43,7 +43,7 @@ class ComTask(Task):
         super().__init__(name, gain)
         if not axes or any(a not in (0, 1, 2) for a in axes) or len(set(axes)) != len(axes):
             raise InvalidControllerConfig(f"task {name!r}: axes must be distinct in 0..2: {axes}")
-        # a slice where the axes are consecutive (the usual (0, 1)): a view, not a copy
+        # a slice where the axes are consecutive (the usual (0, 1)): cheaper than an index array
         first = axes[0]
         consecutive = tuple(axes) == tuple(range(first, first + len(axes)))
         self._axes: slice | npt.NDArray[np.intp] = (
