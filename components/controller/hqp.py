@@ -10,10 +10,11 @@ The equality constraints are eliminated instead of stacked: u = u_{k−1} + Z_{k
 columns of Z_{k−1} are an orthonormal basis of the directions the levels above left free. A
 level locks the directions of the row space of A_k Z_{k−1}, found one of two ways:
 
-* Gram route, for a level of 8 rows or more (`_GRAM_MIN_ROWS`: below, the SVD is cheaper):
-  when G = (A_k Z)(A_k Z)ᵀ is provably well conditioned (λ_min(G) ≥ 1/tr((G + μ²I)⁻¹) − μ²
-  ≥ `_WELL_CONDITIONED`, from G + μ²I's Cholesky factor) every row is locked. The damped step
-  comes from that factor, the next basis from a Householder QR of (A_k Z)ᵀ.
+* Gram route, for a level whose A_k Z has 100 entries or more (`_GRAM_MIN_SIZE`; below, the
+  SVD is cheaper): when G = (A_k Z)(A_k Z)ᵀ is provably well conditioned (λ_min(G) ≥
+  1/tr((G + μ²I)⁻¹) − μ² ≥ `_WELL_CONDITIONED`, from G + μ²I's Cholesky factor) every row
+  is locked. The damped step comes from that factor, the next basis from a Householder QR of
+  (A_k Z)ᵀ.
 * SVD route, for smaller levels, near-singular ones and undamped ones: the SVD of A_k Z
   decides; directions with a singular value ≤ `rank_tolerance` are not locked, so a singular
   task does not freeze what it cannot move.
@@ -249,10 +250,12 @@ _potrf, _trtri, _potrs, _geqrf, _orgqr = get_lapack_funcs(
 # λ_min of a level's Gram matrix from which it takes the Gram route (σ_min ≥ 1e-3, far
 # above any rank_tolerance in use, so the SVD would lock every row as well)
 _WELL_CONDITIONED = 1e-6
-# Rows from which a level tries the Gram route: the SVD's cost grows with the rows, the Gram
-# route's hardly. Measured (µs, SVD vs Gram): 3 x 12: 13 vs 16; 6 x 24: 22 vs 19; 8 x 30: 28
-# vs 23; 14 x 38: 69 vs 33. Tiago's levels (≤ 6 rows) keep the SVD, Talos' first one does not.
-_GRAM_MIN_ROWS = 8
+# Size (rows x free directions) of A Z from which a level tries the Gram route: the SVD's
+# cost grows with both (it builds all of V, r x r), the Gram route's much less. Measured (µs,
+# SVD vs Gram, alone): 3 x 12: 13 vs 16; 6 x 9: 16 vs 18; 6 x 24: 22 vs 19; 14 x 38: 69 vs 33;
+# inside a Talos tick the 6 x 24 level's SVD costs ~30 µs more than its Gram route. Tiago's
+# levels (3 x 12, 6 x 9) keep the SVD, both of Talos' do not.
+_GRAM_MIN_SIZE = 100
 
 
 def _gram_step(
@@ -265,7 +268,7 @@ def _gram_step(
     AZᵀ(AZ AZᵀ + μ²I)⁻¹); N (r, r − m) is an orthonormal basis of AZ's null space.
     """
     m, r = AZ.shape
-    if m < _GRAM_MIN_ROWS or m > r:
+    if m * r < _GRAM_MIN_SIZE or m > r:
         return None  # the SVD is cheaper; or more rows than free directions to lock
     damped = AZ @ AZ.T
     damped.flat[:: m + 1] += mu2

@@ -103,7 +103,7 @@ def test_the_gram_route_gives_the_svd_routes_optimum(rng, monkeypatch) -> None:
     """The Gram route (Cholesky + QR) is a cheaper way to the same optimum, bounds or not."""
     from components.controller import hqp
 
-    nu, config = 30, HqpConfig(damping=1e-3)  # levels of >= 8 rows take the Gram route
+    nu, config = 30, HqpConfig(damping=1e-3)  # levels of >= 100 entries take the Gram route
     problems = []
     # the last level as long as a posture: a short one's normal equations (κ ~ |a|²/μ²)
     # would amplify the rounding of either route's basis to ~1e-9
@@ -122,11 +122,11 @@ def test_the_gram_route_gives_the_svd_routes_optimum(rng, monkeypatch) -> None:
     svd = hqp._svd
     monkeypatch.setattr(hqp, "_svd", lambda a: svd_calls.append(a.shape) or svd(a))
     gram = [solve_hqp(levels, bounds, config) for levels, bounds in problems]
-    assert all(m < 8 for m, _ in svd_calls)  # every level of 8 rows or more took the Gram route
+    assert all(m * r < 100 for m, r in svd_calls)  # every larger level took the Gram route
     monkeypatch.setattr(hqp, "_WELL_CONDITIONED", np.inf)  # every level takes the SVD
     svd_calls.clear()
     by_svd = [solve_hqp(levels, bounds, config) for levels, bounds in problems]
-    assert any(m >= 8 for m, _ in svd_calls)
+    assert any(m * r >= 100 for m, r in svd_calls)
     for a, b in zip(gram, by_svd, strict=True):
         assert a.ranks == b.ranks and a.qp_solves == b.qp_solves
         # closed forms agree to rounding; PIQP's optimum (eps_abs 1e-9), posed over another
