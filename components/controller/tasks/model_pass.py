@@ -15,6 +15,8 @@ come from one `forwardKinematics(q_ref, v_ref)` per tick (`ReferencePass`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
@@ -22,17 +24,27 @@ import pinocchio as pin
 FloatArray = npt.NDArray[np.float64]
 
 
-class ModelPass:
+class _Pass:
+    """A model's data, computed again only when the bytes of its inputs change."""
+
+    def __init__(self, model: pin.Model) -> None:
+        self._model = model
+        self._data = model.createData()
+        self._key: bytes | None = None  # the inputs' bytes: new arrays may hold the same values
+
+    def _computed(self, key: bytes, compute: Callable[[pin.Model, pin.Data], object]) -> pin.Data:
+        if key != self._key:
+            compute(self._model, self._data)
+            self._key = key
+        return self._data
+
+
+class ModelPass(_Pass):
     """The data of `pin.computeJointJacobians` at the last q asked for.
 
     The joint placements of that pass are those of `forwardKinematics` at q, bit for bit, so
     poses read from it equal the poses of a plain kinematics pass.
     """
-
-    def __init__(self, model: pin.Model) -> None:
-        self._model = model
-        self._data = model.createData()
-        self._key: bytes | None = None  # q's bytes: q may be a new array with the same values
 
     def at(self, q: FloatArray) -> pin.Data:
         """The model's data with joint placements and Jacobians at q.
@@ -40,28 +52,18 @@ class ModelPass:
         Read it at once (frame placements, frame Jacobians): the next call with another q
         overwrites it.
         """
-        key = q.tobytes()
-        if key != self._key:
-            pin.computeJointJacobians(self._model, self._data, q)
-            self._key = key
-        return self._data
+        return self._computed(q.tobytes(), lambda m, d: pin.computeJointJacobians(m, d, q))
 
 
-class ReferencePass:
+class ReferencePass(_Pass):
     """The data of `pin.forwardKinematics` at the last (q_ref, v_ref) asked for."""
-
-    def __init__(self, model: pin.Model) -> None:
-        self._model = model
-        self._data = model.createData()
-        self._key: tuple[bytes, bytes] | None = None
 
     def at(self, q: FloatArray, v: FloatArray) -> pin.Data:
         """The model's data with joint placements and velocities at (q, v).
 
         Read it at once: the next call with other values overwrites it.
         """
-        key = (q.tobytes(), v.tobytes())
-        if key != self._key:
-            pin.forwardKinematics(self._model, self._data, q, v)
-            self._key = key
-        return self._data
+        # q and v have fixed sizes: their bytes side by side are unambiguous
+        return self._computed(
+            q.tobytes() + v.tobytes(), lambda m, d: pin.forwardKinematics(m, d, q, v)
+        )
