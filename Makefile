@@ -6,7 +6,10 @@ SYSTEM_STAMP := $(VENV)/.system-stamp
 
 .PHONY: setup test test-unit demo bench lint golden clean
 
+# The last line compiles the controller solver's numba kernel when its source changed (~30 s;
+# cached beside it, then ~1 s), so that no component compiles it while the system starts.
 setup: $(SETUP_STAMP) $(SYSTEM_STAMP)
+	@$(PY) -c 'import components.controller.hqp_closed_form'
 
 $(SYSTEM_STAMP): scripts/setup_system.sh
 	bash scripts/setup_system.sh

@@ -38,7 +38,10 @@ def compute_se3_error(
     and a body velocity ν* of T* moves it to M exp(ν* dt); pinocchio's Jlog6 is the
     derivative of log6 under right perturbations, hence
 
-        ∂e/∂q = −Jlog6(M) Ad(M⁻¹) J,    ∂e/∂t = Jlog6(M) ν*.
+        ∂e/∂q = −Jlog6(M) Ad(M⁻¹) J = −Jlog6(M⁻¹) J,    ∂e/∂t = Jlog6(M) ν*.
+
+    (Jlog6(M) Ad(M⁻¹) = Jlog6(M⁻¹): log6(M⁻¹) = −log6(M), differentiated under the same
+    right perturbation of M⁻¹; the right-hand form saves a 6 × nv product.)
 
     Args:
         T_current: Current value T(q).
@@ -48,11 +51,10 @@ def compute_se3_error(
             a reference that does not move.
     """
     M = T_current.actInv(T_reference)
-    Jlog = pin.Jlog6(M)
     error = pin.log6(M).vector
-    # .dot on the (C-ordered) 6x6 products: the BLAS call of @ without its gufunc overhead
-    jacobian = (-Jlog).dot(M.inverse().action @ J_current)
-    feedforward = None if nu_reference is None else Jlog.dot(nu_reference)
+    # .dot on the (C-ordered) 6x6 matrix: the BLAS call of @ without its gufunc overhead
+    jacobian = (-pin.Jlog6(M.inverse())).dot(J_current)
+    feedforward = None if nu_reference is None else pin.Jlog6(M).dot(nu_reference)
     return Se3ErrorTerms(error, jacobian, feedforward)
 
 

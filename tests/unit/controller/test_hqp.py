@@ -103,11 +103,11 @@ def test_the_gram_route_gives_the_svd_routes_optimum(rng, monkeypatch) -> None:
     """The Gram route (Cholesky + QR) is a cheaper way to the same optimum, bounds or not."""
     from components.controller import hqp
 
-    nu, config = 30, HqpConfig(damping=1e-3)  # levels of >= 100 entries take the Gram route
+    nu, config = 30, HqpConfig(damping=1e-3)
     problems = []
     # the last level as long as a posture: a short one's normal equations (κ ~ |a|²/μ²)
     # would amplify the rounding of either route's basis to ~1e-9
-    for rows in [(8, 9, 30), (10, 8, 30), (12, 8, 4, 30), (14, 1, 30)]:
+    for rows in [(8, 9, 30), (10, 8, 30), (12, 8, 4, 30), (14, 1, 30), (3, 6, 30)]:
         for _ in range(5):
             lower, upper = -rng.uniform(0.05, 0.5, nu), rng.uniform(0.05, 0.5, nu)
             outside = rng.random(nu) < 0.15  # u starts off zero, and QPs run above the last
@@ -118,42 +118,66 @@ def test_the_gram_route_gives_the_svd_routes_optimum(rng, monkeypatch) -> None:
             lower, upper = np.full(nu, -100.0), np.full(nu, 100.0)
             lower[rng.integers(nu)] = 0.1
             problems.append((_levels(rng, rows, nu), Bounds(lower, upper)))
-    svd_calls: list[tuple[int, ...]] = []
-    svd = hqp._svd
-    monkeypatch.setattr(hqp, "_svd", lambda a: svd_calls.append(a.shape) or svd(a))
     gram = [solve_hqp(levels, bounds, config) for levels, bounds in problems]
-    assert all(m * r < 100 for m, r in svd_calls)  # every larger level took the Gram route
+    # every level above the last took the Gram route (random levels are well conditioned)
+    assert {r for a in gram for r in a.routes[:-1]} == {"gram"}
+    assert {a.routes[-1] for a in gram} == {"normal_equations"}
+    assert any(a.qp_solves for a in gram) and not all(a.qp_solves for a in gram)
     monkeypatch.setattr(hqp, "_WELL_CONDITIONED", np.inf)  # every level takes the SVD
-    svd_calls.clear()
     by_svd = [solve_hqp(levels, bounds, config) for levels, bounds in problems]
-    assert any(m * r >= 100 for m, r in svd_calls)
+    assert {r for a in by_svd for r in a.routes[:-1]} == {"svd"}
     for a, b in zip(gram, by_svd, strict=True):
         assert a.ranks == b.ranks and a.qp_solves == b.qp_solves
-        # closed forms agree to rounding; PIQP's optimum (eps_abs 1e-9), posed over another
-        # basis of the same free directions, to its tolerance
-        np.testing.assert_allclose(a.u, b.u, atol=1e-7 if a.qp_solves else 1e-11)
+        # closed forms agree to rounding. PIQP's optima to its tolerance: its relative one
+        # (1e-9 of data ~1e3) leaves ~1e-6 in u, and where depends on the basis the same QP
+        # is posed in (a random rotation of one moves it by ~1e-8 to 1e-6)
+        np.testing.assert_allclose(a.u, b.u, atol=1e-5 if a.qp_solves else 1e-11)
 
 
-def test_a_near_singular_level_is_left_to_the_svd(rng, monkeypatch) -> None:
+def test_a_near_singular_level_is_left_to_the_svd(rng) -> None:
     """Two rows ~1e-5 apart: the Gram route cannot prove them independent; the SVD decides."""
-    from components.controller import hqp
-
-    calls = []
-    svd = hqp._svd
-    monkeypatch.setattr(hqp, "_svd", lambda a: calls.append(a.shape) or svd(a))
     nu = 20
     levels = _levels(rng, (8, 9, 2), nu)
-    solve_hqp(levels, Bounds(np.full(nu, -np.inf), np.full(nu, np.inf)), HqpConfig())
-    assert calls == []  # random levels are well conditioned; the 2 rows are the last level
+    unbounded = Bounds(np.full(nu, -np.inf), np.full(nu, np.inf))
+    result = solve_hqp(levels, unbounded, HqpConfig())
+    assert result.routes == ("gram", "gram", "normal_equations")
     A1 = levels[0].A.copy()
     A1[2] = A1[1] + 1e-5 * rng.standard_normal(nu)
     levels[0] = HqpLevel(A1, levels[0].b)
-    unbounded = Bounds(np.full(nu, -np.inf), np.full(nu, np.inf))
     result = solve_hqp(levels, unbounded, HqpConfig(damping=1e-3))
-    assert calls == [(8, nu)]
+    # the level below takes the Gram route again, in the SVD's basis
+    assert result.routes == ("svd", "gram", "normal_equations")
     assert result.ranks[0] == 8  # σ_min ~ 1e-5 > rank_tolerance: locked, damped
     result = solve_hqp(levels, unbounded, HqpConfig(damping=1e-3, rank_tolerance=1e-4))
     assert result.ranks[0] == 7
+    # the same optimum as the SVD on every level
+    reference = _damped_svd_cascade(levels, 1e-3, 1e-4)
+    np.testing.assert_allclose(result.u, reference, atol=1e-9)
+    # a near-singular second level: the first level's basis came from the QR of both
+    levels = _levels(rng, (8, 9, 2), nu)
+    A2 = levels[1].A.copy()
+    A2[4] = A2[3] + 1e-5 * rng.standard_normal(nu)
+    levels[1] = HqpLevel(A2, levels[1].b)
+    result = solve_hqp(levels, unbounded, HqpConfig(damping=1e-3, rank_tolerance=1e-4))
+    assert result.routes == ("gram", "svd", "normal_equations")
+    assert result.ranks[:2] == (8, 8)
+    reference = _damped_svd_cascade(levels, 1e-3, 1e-4)
+    np.testing.assert_allclose(result.u, reference, atol=1e-9)
+
+
+def _damped_svd_cascade(levels: list[HqpLevel], damping: float, tolerance: float) -> np.ndarray:
+    """The damped cascade of the module docstring, unbounded, by numpy's SVD on every level."""
+    nu = levels[0].A.shape[1]
+    u, Z = np.zeros(nu), np.eye(nu)
+    for A, b in levels:
+        AZ = A @ Z
+        U, s, Vt = np.linalg.svd(AZ)
+        count = s.shape[0]
+        x = Z.T @ u
+        Ut_b = U[:, :count].T @ (b - A @ u) + s * (Vt[:count] @ x)
+        u = u - Z @ x + Z @ Vt[:count].T @ (s / (s * s + damping**2) * Ut_b)
+        Z = Z @ Vt[int(np.count_nonzero(s > tolerance)) :].T
+    return u
 
 
 def test_shape_mismatch_is_reported() -> None:
@@ -177,23 +201,23 @@ def test_a_reused_workspace_gives_bit_identical_results(rng) -> None:
             np.testing.assert_array_equal(reused.u, fresh.u)
 
 
-def test_the_direct_lapack_calls_give_numpy_linalg_bit_for_bit(rng) -> None:
-    """`_svd` / `_solve` skip np.linalg's checks only: same LAPACK routines, same bits."""
-    from components.controller.hqp import _solve, _svd
-
-    for m, n in [(3, 12), (6, 10), (14, 38), (10, 4), (1, 1), (5, 5)]:
-        A = rng.standard_normal((m, n))
-        A[0] = 0.0  # a zero row, as a weighted-out one
-        for ours, theirs in zip(_svd(A), np.linalg.svd(A), strict=True):
-            assert ours.tobytes() == theirs.tobytes()
-    H = rng.standard_normal((6, 6))
-    H = H.T @ H + np.eye(6)
-    b = rng.standard_normal(6)
-    assert _solve(H, b).tobytes() == np.linalg.solve(H, b).tobytes()
+def test_non_finite_rows_raise_linalg_error(rng) -> None:
+    """A NaN in a level is an error, not a command (the task controller zero-commands first)."""
+    for row in (0, 5):  # in the first level (Gram route) or in the last (normal equations)
+        levels = _levels(rng, (4, 3, 6))
+        A = np.concatenate([level.A for level in levels])
+        A[row, 2] = np.nan
+        levels = [HqpLevel(A[:4], levels[0].b), HqpLevel(A[4:7], levels[1].b),
+                  HqpLevel(A[7:], levels[2].b)]  # fmt: skip
+        with pytest.raises(np.linalg.LinAlgError):
+            solve_hqp(levels, _unbounded(), HqpConfig())
 
 
-def test_a_singular_system_still_raises_linalg_error() -> None:
-    from components.controller.hqp import _solve
-
-    with pytest.warns(RuntimeWarning), pytest.raises(np.linalg.LinAlgError):
-        _solve(np.zeros((3, 3)), np.ones(3))
+def test_fortran_ordered_jacobians_are_accepted(rng) -> None:
+    """pinocchio's Jacobians are Fortran-ordered; one such level alone is solved as well."""
+    level = _levels(rng, (5,))[0]
+    as_fortran = HqpLevel(np.asfortranarray(level.A), level.b)
+    np.testing.assert_array_equal(
+        solve_hqp([as_fortran], _unbounded(), HqpConfig()).u,
+        solve_hqp([level], _unbounded(), HqpConfig()).u,
+    )
