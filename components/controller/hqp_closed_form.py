@@ -157,9 +157,15 @@ def _gram_step(
     G = AZ @ AZ.T
     for i in range(m):
         G[i, i] += mu2
-    L = np.linalg.cholesky(G)
+    # the factor's rounding moves the eigenvalues it stands for by up to ~m ε tr(G) (its
+    # backward error): a bound below that proves nothing
+    slack = 8.0 * m * np.finfo(np.float64).eps * np.trace(G)
+    try:
+        L = np.linalg.cholesky(G)
+    except Exception:  # not positive definite in floating point (μ² lost beside G's entries)
+        return False, x
     # tr((G + μ²I)⁻¹) ≥ 1/λ_min(G + μ²I): a lower bound of λ_min(G)
-    if not 1.0 / _inverse_trace(L) - mu2 >= well_conditioned:
+    if not 1.0 / _inverse_trace(L) - mu2 - slack >= well_conditioned:
         return False, x
     return True, AZ.T @ _cholesky_solve(L, residual + AZ @ x)
 

@@ -180,6 +180,19 @@ def _damped_svd_cascade(levels: list[HqpLevel], damping: float, tolerance: float
     return u
 
 
+def test_rows_too_large_for_the_gram_bound_go_to_the_svd(rng) -> None:
+    """Two equal rows of 1e9: μ² vanishes beside G's entries, and the Cholesky factor's
+    rounding (~1e3) would pass for a well-conditioned level; the SVD solves it."""
+    A = rng.standard_normal((3, NU))
+    A[1] = A[0]
+    A[:2] *= 1e9
+    level = HqpLevel(A, np.array([1e9, 1e9, 0.5]))
+    result = solve_hqp([level, HqpLevel(np.eye(NU), np.zeros(NU))], _unbounded(), HqpConfig())
+    assert result.routes == ("svd", "normal_equations")
+    assert result.ranks[0] == 2  # the two equal rows lock one direction
+    np.testing.assert_allclose(A @ result.u, [1e9, 1e9, 0.5], rtol=1e-6)
+
+
 def test_shape_mismatch_is_reported() -> None:
     from components.controller.errors import ControllerError
 
