@@ -12,7 +12,8 @@ level locks the directions of the row space of A_k Z_{k−1}, found one of two w
 
 * Gram route, for a damped level with no more rows than free directions: when G =
   (A_k Z)(A_k Z)ᵀ is provably well conditioned (λ_min(G) ≥ 1/tr((G + μ²I)⁻¹) − μ² ≥
-  `_WELL_CONDITIONED`, from G + μ²I's Cholesky factor) every row is locked. The damped step
+  `_WELL_CONDITIONED`, from G + μ²I's Cholesky factor, less the factor's rounding, ~m ε
+  tr(G)) every row is locked. The damped step
   comes from that factor, the next basis from a Householder QR. While every level locks all
   its rows, one QR of the rows of all levels but the last gives every level's basis at once:
   its Q's columns from level k's first row on span the null space of the levels above k.

@@ -18,11 +18,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, types
 
-# How a level was solved (`State.routes`)
+# How a level was solved (the routes of `STATE`)
 SKIPPED, NORMAL_EQUATIONS, GRAM, SVD = 0, 1, 2, 3
 
 
-# The kernel's arguments are plain tuples: numba boxes a NamedTuple at twice a tuple's cost.
+# The kernel's arguments are plain tuples: numba boxes a NamedTuple at twice a tuple's cost
+# (8 vs 4 µs a call, measured).
 _VECTOR, _MATRIX, _INTEGERS = types.float64[::1], types.float64[:, ::1], types.int64[::1]
 # (A (M, nu) C-ordered: every level's rows stacked, b (M,), rows (n,): level k is the next
 # rows[k] rows, lower (nu,), upper (nu,))
