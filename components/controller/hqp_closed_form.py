@@ -9,14 +9,26 @@ returns to Python only for a level whose closed-form optimum leaves the bounds (
 `closed_form_levels` is compiled when this module is imported, from the signature below, so
 that no tick ever waits for a compilation; numba caches the machine code next to this file
 (`__pycache__`), and a later import loads it in well under a second (`make setup` warms it).
-LAPACK comes through numba's `np.linalg` (SciPy's LAPACK); the small triangular solves are
-loops here. The routes, their conditions and their formulas are documented in `hqp`.
+LAPACK comes through numba's `np.linalg` (SciPy's LAPACK), the QR's two routines directly;
+the small triangular solves are loops here. The routes, their conditions and their formulas
+are documented in `hqp`.
 """
 
 from __future__ import annotations
 
+import llvmlite.binding
 import numpy as np
 from numba import njit, types
+from numba.extending import get_cython_function_address
+
+# SciPy's LAPACK QR routines (the LAPACK numba's np.linalg calls), by symbol: code calling a
+# ctypes pointer could not be cached. Fortran convention: every argument by address.
+for _name in ("dgeqrf", "dorgqr"):
+    llvmlite.binding.add_symbol(
+        f"hqp_lapack_{_name}", get_cython_function_address("scipy.linalg.cython_lapack", _name)
+    )
+_dgeqrf = types.ExternalFunction("hqp_lapack_dgeqrf", types.void(*[types.voidptr] * 8))
+_dorgqr = types.ExternalFunction("hqp_lapack_dorgqr", types.void(*[types.voidptr] * 9))
 
 # How a level was solved (the routes of `STATE`)
 SKIPPED, NORMAL_EQUATIONS, GRAM, SVD = 0, 1, 2, 3
@@ -87,15 +99,25 @@ def _cholesky_solve(L: np.ndarray, rhs: np.ndarray) -> np.ndarray:
 def _completed_basis(rows: np.ndarray) -> np.ndarray:
     """Q (r × r) of the QR of [rowsᵀ 0], for rows (m, r), m ≤ r, of full row rank.
 
-    The zero columns' reflectors are identities, so Q's first m columns span the rows and
-    the others, an orthonormal basis of their null space, follow in the rows' order: the
-    columns from those of level k on are the null space of the levels above k.
+    Q's first m columns span the rows, and the others, an orthonormal basis of their null
+    space, follow in the rows' order: the columns from those of level k on are the null
+    space of the levels above k. LAPACK's DGEQRF on the m columns, then DORGQR builds all r
+    columns of Q from their m reflectors: the Q of `np.linalg.qr` on the zero-padded square
+    (its zero columns' reflectors are identities), in ~2/3 of its time.
     """
     m, r = rows.shape
-    padded = np.zeros((r, r))
-    padded[:, :m] = rows.T
-    Q, _ = np.linalg.qr(padded)
-    return Q
+    a = np.zeros((r, r))  # C-ordered a is the Fortran-ordered aᵀ = [rowsᵀ 0]
+    a[:m, :] = rows
+    sizes = np.array([r, m, r, 64 * r, 0], np.int32)  # r, m, lda, lwork, info
+    tau, work = np.zeros(r), np.empty(64 * r)
+    r_, m_, lda, lwork, info = (sizes[0:].ctypes, sizes[1:].ctypes, sizes[2:].ctypes,
+                                sizes[3:].ctypes, sizes[4:].ctypes)  # fmt: skip
+    _dgeqrf(r_, m_, a.ctypes, lda, tau.ctypes, work.ctypes, lwork, info)
+    failed = sizes[4] != 0
+    _dorgqr(r_, r_, m_, a.ctypes, lda, tau.ctypes, work.ctypes, lwork, info)
+    if failed or sizes[4] != 0:
+        raise RuntimeError("LAPACK's DGEQRF or DORGQR rejected its arguments")
+    return np.ascontiguousarray(a.T)
 
 
 @njit(cache=True)
