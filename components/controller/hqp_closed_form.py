@@ -224,8 +224,8 @@ def _new_state(lower: np.ndarray, upper: np.ndarray, n: int) -> tuple:
 
 @njit(types.Tuple((STATE, QP_LEVEL))(PROBLEM, SETTINGS, STATE), cache=True)
 def closed_form_levels(problem: tuple, settings: tuple, state: tuple) -> tuple:
-    """Levels `state.level`, `state.level` + 1, … in closed form, until one's optimum
-    leaves the bounds (the routes: `hqp`).
+    """The levels from the state's on, in closed form, until one's optimum leaves the
+    bounds (the routes: `hqp`).
 
     Args:
         problem, settings, state: As `PROBLEM`, `SETTINGS` and `STATE` above.
