@@ -13,10 +13,10 @@ level locks the directions of the row space of A_k Z_{k−1}, found one of two w
 * Gram route, for a damped level with no more rows than free directions: when G =
   (A_k Z)(A_k Z)ᵀ is provably well conditioned (λ_min(G) ≥ 1/tr((G + μ²I)⁻¹) − μ² ≥
   `_WELL_CONDITIONED`, from G + μ²I's Cholesky factor, less the factor's rounding, ~m ε
-  tr(G)) every row is locked. The damped step
-  comes from that factor, the next basis from a Householder QR. While every level locks all
-  its rows, one QR of the rows of all levels but the last gives every level's basis at once:
-  its Q's columns from level k's first row on span the null space of the levels above k.
+  tr(G)) every row is locked. The damped step comes from that factor, the next basis from a
+  Householder QR. While every level locks all its rows, one QR of the rows of all levels but
+  the last gives every level's basis at once: its Q's columns from level k's first row on
+  span the null space of the levels above k.
 * SVD route, for near-singular levels and undamped ones: the SVD of A_k Z decides;
   directions with a singular value ≤ `rank_tolerance` are not locked, so a singular task
   does not freeze what it cannot move. The levels below then take their bases from it.

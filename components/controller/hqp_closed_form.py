@@ -48,8 +48,12 @@ SETTINGS = types.Tuple([types.float64] * 4 + [types.boolean])
 # Where a solve is, (level, u, Z, identity, orthogonal, ranks, routes): the levels before
 # `level` are solved. Level 0 starts a new solve (u = 0 clipped into the bounds; the other
 # fields are then ignored). Z is an orthonormal basis (nu, r) of the directions still free,
-# ignored while `identity` (nothing locked yet); orthogonal: Zᵀu = 0, taken as exactly 0
-# (see `hqp`). ranks and routes: per level, the directions locked and the route taken.
+# ignored while `identity` (nothing locked yet). orthogonal: Zᵀu = 0 (up to rounding, ~1e-17,
+# taken as exactly 0), so that Zᵀu and its terms need not be computed: true at the start
+# (u = 0), after a damped closed-form level that locked all its singular directions (the
+# damping pulls u's component in the directions a level does not see back to zero),
+# unchanged by an undamped one, false after a QP. ranks and routes: per level, the
+# directions locked and the route taken.
 STATE = types.Tuple(
     [types.int64, _VECTOR, _MATRIX, types.boolean, types.boolean, _INTEGERS, _INTEGERS]
 )
